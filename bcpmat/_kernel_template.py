@@ -25,7 +25,11 @@ when stage B follows, stage A stops at |r| <= 1e-3 tau_tr and B (same final tole
 starts from A's last evaluation; if B fails the strict A-then-B sequence is run.  The exact inverse
 Langevin of network I is warm-started from the previous evaluation (one Newton step typically).
 ``_step`` is compiled without reference counting (it allocates nothing) so that its array
-arguments cost no atomic incref/decref per point.
+arguments cost no atomic incref/decref per point.  Divisions are replaced by reciprocals where a
+value is divided more than once; d L^-1/dx at the undeformed chain comes precomputed in the
+parameter vector; J_e = sqrt(det b_e) and eps_p uses det(Fp Fp^T) = 1 (two logarithms, not three).
+Where the time goes: ``benchmarks/bench_kernel_parts.py`` (the trial eigen-decomposition and four
+network-I stress evaluations per point dominate; see docs/constitutive.md, "Performance").
 
 Status codes returned per point: 0 ok, 1 network-N locking stretch reached, 2 network-I locking
 stretch reached, 3 invalid deformation gradient (NaN/inf or det F <= 0), 4 local Newton failed after
@@ -62,7 +66,8 @@ P_GD0 = 18
 P_ILMETH = 19
 P_IL0_I = 20
 P_IL0_N = 21
-N_PBASE = 22
+P_DIL0_I = 22
+N_PBASE = 23
 
 # ---- state vector layout ----
 S_FP = 0
@@ -76,6 +81,7 @@ S_PRESS = 15
 N_SBASE = 16
 
 SQ23 = math.sqrt(2.0 / 3.0)
+THIRD = 1.0 / 3.0
 
 # >>> HOOKS (replaced by bcpmat.codegen)
 HAS_FLOW_HOOKS = False
@@ -142,18 +148,19 @@ def _dev_stress_I(e0, e1, e2, A, lam_L, il_meth, x_ref, y_ref, dy_ref):
     previous evaluation), see ``bcpmat.langevin.inv_langevin_deriv_near``.
     """
     b0 = math.exp(2.0 * e0); b1 = math.exp(2.0 * e1); b2 = math.exp(2.0 * e2)
-    lam2 = (b0 + b1 + b2) / 3.0
+    lam2 = (b0 + b1 + b2) * THIRD
     lam = math.sqrt(lam2)
     x = lam / lam_L
     if not (x < 1.0):
         return -1.0, x, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0.0, 0.0
     y, dy = inv_langevin_deriv_near(x, il_meth, x_ref, y_ref, dy_ref)
-    C = A * y / lam
-    dC = A * (dy / lam_L / lam - y / lam2)
+    ilam = 1.0 / lam
+    C = A * y * ilam
+    dC = A * ilam * ilam * (dy * x - y)       # = A (dy / (lam_L lam) - y / lam^2)
     q0 = b0 - lam2; q1 = b1 - lam2; q2 = b2 - lam2
     s0 = C * q0; s1 = C * q1; s2 = C * q2
-    k = dC / (3.0 * lam)
-    t = 2.0 * C / 3.0
+    k = dC * ilam * THIRD
+    t = C * (2.0 * THIRD)
     c0 = k * b0; c1 = k * b1; c2 = k * b2          # d(C)/de_j * (.) factors
     t0 = t * b0; t1 = t * b1; t2 = t * b2
     d = (c0 * q0 - t0 + 2.0 * C * b0, c1 * q0 - t1, c2 * q0 - t2,
@@ -220,7 +227,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     et0 = 0.5 * math.log(w[0]); et1 = 0.5 * math.log(w[1]); et2 = 0.5 * math.log(w[2])
     lnJ3 = (et0 + et1 + et2) / 3.0
     et0 -= lnJ3; et1 -= lnJ3; et2 -= lnJ3
-    Je = math.exp(3.0 * lnJ3)
+    Je = math.sqrt(w[0] * w[1] * w[2])
     mu_I = p[P_MU_I] * modulus_I_hooks(p, th_n, eps_pn, press_prev, gdot_prev, d_eff, th_init)
     A = mu_I / (Je * p[P_IL0_I])
     lam_LI = p[P_LL_I]
@@ -229,7 +236,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
 
     # warm start of the inverse Langevin: the undeformed chain (x = 1/lambda_L, y = L^-1(1/lambda_L))
     yr = p[P_IL0_I]
-    dyr = 1.0 / langevin_derivative_scalar(yr)
+    dyr = p[P_DIL0_I]
     tau_tr, xI, s, dsde, yr, dyr = _dev_stress_I(et0, et1, et2, A, lam_LI, il_meth, 1.0 / lam_LI, yr, dyr)
     xr = xI
     if tau_tr < 0.0:
@@ -271,9 +278,9 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
         x_lo = 0.0
         # start: previous rate, else the explicit (trial) rate, kept inside the bracket
         if gdot_prev > 0.0:
-            # x^(m-1) of the start from the rate directly (in parallel with x, not after it)
+            # x^(m-1) = x^m / x (one pow)
             x = (gdot_prev / gd0) ** (1.0 / m)
-            xm1_start = (gdot_prev / gd0) ** ((m - 1.0) / m)
+            xm1_start = (gdot_prev / gd0) / x
         else:
             fe, _ = _f_eps(p, eps_pn)
             ft, _ = _f_theta(p, th)
@@ -308,7 +315,8 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     return th_n, 0.0, 2, it
                 # dtau/d dgam = -sum_jk n_k ds_k/de_j N_j with n = s/tau
                 if tau > 0.0:
-                    n0 = s[0] / tau; n1 = s[1] / tau; n2 = s[2] / tau
+                    itau = 1.0 / tau
+                    n0 = s[0] * itau; n1 = s[1] * itau; n2 = s[2] * itau
                 else:
                     n0 = N0; n1 = N1; n2 = N2
                 g_N = (N0 * (n0 * dsde[0] + n1 * dsde[3] + n2 * dsde[6])
@@ -387,7 +395,8 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                         if loose:
                             break
                         return th_n, 0.0, (2 if tau < 0.0 else 4), iters + it
-                    n0 = s[0] / tau; n1 = s[1] / tau; n2 = s[2] / tau
+                    it_ = 1.0 / tau
+                    n0 = s[0] * it_; n1 = s[1] * it_; n2 = s[2] * it_
                     g0 = n0 * d[0] + n1 * d[3] + n2 * d[6]
                     g1 = n0 * d[1] + n1 * d[4] + n2 * d[7]
                     g2 = n0 * d[2] + n1 * d[5] + n2 * d[8]
@@ -413,7 +422,6 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                         conv = True
                         break
                     # Jacobian blocks: A = I + dgam dN/de, c = N ddg, dd = dR4/de, kk = dR4/dx
-                    it_ = 1.0 / tau
                     Am = (1.0 + dgam * (d[0] - n0 * g0) * it_, dgam * (d[1] - n0 * g1) * it_, dgam * (d[2] - n0 * g2) * it_,
                           dgam * (d[3] - n1 * g0) * it_, 1.0 + dgam * (d[4] - n1 * g1) * it_, dgam * (d[5] - n1 * g2) * it_,
                           dgam * (d[6] - n2 * g0) * it_, dgam * (d[7] - n2 * g1) * it_, 1.0 + dgam * (d[8] - n2 * g2) * it_)
@@ -497,9 +505,9 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     # eps_p: von Mises measure of the principal log plastic stretches (eq. 8), from Fp Fp^T
     Cp = mul3_nt(Fpn, Fpn)
     wp = sym_eigvals3(Cp)
-    l0 = 0.5 * math.log(wp[0]); l1 = 0.5 * math.log(wp[1]); l2 = 0.5 * math.log(wp[2])
-    lm = (l0 + l1 + l2) / 3.0
-    l0 -= lm; l1 -= lm; l2 -= lm
+    # (det Cp = 1: the middle log strain is minus the sum of the other two)
+    l0 = 0.5 * math.log(wp[0]); l2 = 0.5 * math.log(wp[2])
+    l1 = -(l0 + l2)
     so[ko, S_EPSP] = math.sqrt(2.0 / 3.0 * (l0 * l0 + l1 * l1 + l2 * l2))
     diss = tau * dgam + diss_v
     so[ko, S_GDOT] = dgam / dt

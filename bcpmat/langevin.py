@@ -143,14 +143,14 @@ def inv_langevin_deriv_near(x, method, x_ref, y_ref, dy_ref):
         if not (y > 0.1):
             break
         ex = math.exp(-2.0 * y)
-        om = 1.0 - ex
+        iom = 1.0 / (1.0 - ex)
         iy = 1.0 / y
-        f = (1.0 + ex) / om - iy - ax
-        d = iy * iy - 4.0 * ex / (om * om)
-        dy = f / d
+        f = (1.0 + ex) * iom - iy - ax
+        idd = 1.0 / (iy * iy - 4.0 * ex * iom * iom)
+        dy = f * idd
         y -= dy
         if abs(dy) <= 1e-8 * y:
-            return math.copysign(y, x), 1.0 / d
+            return math.copysign(y, x), idd
     return inv_langevin_deriv(x, method)
 
 

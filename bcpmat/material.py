@@ -74,8 +74,8 @@ class Material:
         self.vector = params.kernel_vector(langevin)
         effects = [get_effect(e["name"]) for e in params.effects]
         offsets, off = [], None
-        from bcpmat.params import N_BASE
-        off = N_BASE + 3
+        from bcpmat.params import N_BASE, N_DERIVED
+        off = N_BASE + N_DERIVED
         for eff in effects:
             offsets.append(off)
             off += len(eff.parameters)

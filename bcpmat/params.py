@@ -94,7 +94,8 @@ BASE_PARAMETERS: tuple[ParameterSpec, ...] = (
 )
 BASE_NAMES = tuple(s.name for s in BASE_PARAMETERS)
 _SPEC = {s.name: s for s in BASE_PARAMETERS}
-N_BASE = len(BASE_PARAMETERS)  # followed by ilmeth, IL0_I, IL0_N in the kernel vector
+N_BASE = len(BASE_PARAMETERS)  # followed by ilmeth, IL0_I, IL0_N, DIL0_I in the kernel vector
+N_DERIVED = 4  # derived kernel-vector entries between the base parameters and the effects
 
 DEFAULTS = {"theta0": 293.0, "f_theta_min": 0.01, "gdot0": 1.0}
 
@@ -233,8 +234,9 @@ class MaterialParameters:
 
     # ------------------------------------------------------------------ kernel vector
     def kernel_vector(self, langevin: str = "exact") -> np.ndarray:
-        """Flat float64 parameter vector in kernel order: base, method code, L^-1(1/lambda_L) x2, effects."""
-        from bcpmat.langevin import METHODS, inverse_langevin
+        """Flat float64 parameter vector in kernel order: base, method code, L^-1(1/lambda_L) of
+        networks I and N, d L^-1/dx at 1/lambda_L_I (network I's warm start), effects."""
+        from bcpmat.langevin import METHODS, inverse_langevin, inv_langevin_derivative_scalar
 
         if langevin not in METHODS:
             raise ParameterError(f"unknown inverse-Langevin method {langevin!r}; choose one of {sorted(METHODS)}")
@@ -242,10 +244,11 @@ class MaterialParameters:
         base = [v[n] for n in BASE_NAMES]
         il0_i = inverse_langevin(1.0 / v["lambda_L_I"], langevin)
         il0_n = inverse_langevin(1.0 / v["lambda_L_N"], langevin)
+        dil0_i = inv_langevin_derivative_scalar(il0_i)
         extra = []
         for e in self.effects:
             extra.extend(e["parameters"].values())
-        return np.array(base + [float(METHODS[langevin]), il0_i, il0_n] + extra, dtype=np.float64)
+        return np.array(base + [float(METHODS[langevin]), il0_i, il0_n, dil0_i] + extra, dtype=np.float64)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
