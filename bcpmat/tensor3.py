@@ -13,6 +13,7 @@ import numpy as np
 __all__ = ["det3", "inv3", "mul3", "mul3_nt", "sym_eig3", "sym_eigvals3", "load3", "sym_eig3_array"]
 
 _OPTS = dict(cache=True, error_model="numpy", inline="always")
+SQRT3 = math.sqrt(3.0)
 
 
 @nb.njit(**_OPTS)
@@ -77,8 +78,11 @@ def _trig_roots(a):
         phi = 0.0
     else:
         phi = math.acos(r) / 3.0
-    l1 = q + 2.0 * pp * math.cos(phi)
-    l3 = q + 2.0 * pp * math.cos(phi + 2.0 * math.pi / 3.0)
+    # cos(phi + 2 pi/3) = -(cos phi + sqrt(3) sin phi) / 2: sin and cos of one argument (one sincos)
+    c = math.cos(phi)
+    s = math.sin(phi)
+    l1 = q + 2.0 * pp * c
+    l3 = q - pp * (c + SQRT3 * s)
     return False, l1, 3.0 * q - l1 - l3, l3
 
 
@@ -149,7 +153,11 @@ def sym_eigvals3(a):
 
     Trigonometric (Cardano) solution as in ``sym_eig3``: the largest and smallest roots from the
     cosines, the middle one from the trace.  Used where only isotropic functions of the
-    eigenvalues are needed (the equivalent plastic strain, eq. 8).
+    eigenvalues are needed (the equivalent plastic strain, eq. 8).  Accuracy: the most isolated
+    eigenvalue and the trace to round-off; the two members of a (nearly) repeated pair can each be
+    off by up to ~1e-8 of the deviator, in opposite directions (acos near +-1), so symmetric
+    functions of the three such as eq. 8 stay exact to second order (``tests/bcpmat/test_tensor3.py``).
+    Where the individual values of a pair matter use ``sym_eig3`` (Rayleigh quotient + 2x2 rotation).
     """
     _, l1, l2, l3 = _trig_roots(a)
     return l1, l2, l3
