@@ -40,7 +40,7 @@ import math
 import numba as nb
 import numpy as np
 
-from bcpmat.langevin import inv_langevin_deriv_near, inv_langevin_scalar, langevin_derivative_scalar
+from bcpmat.langevin import inv_langevin_deriv_near, inv_langevin_scalar
 from bcpmat.tensor3 import det3, inv3, load3, mul3, mul3_nt, sym_eig3, sym_eigvals3
 
 # ---- parameter vector layout (see bcpmat.params.BASE_PARAMETERS) ----
