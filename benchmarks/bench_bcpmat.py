@@ -28,25 +28,31 @@ def _best(fn, repeat=5, clock=time.perf_counter):
     return best
 
 
+def prepared_state(mat, n, rng, diag=False):
+    """(F_n, F_n+1, dt, theta, state) of ``n`` points after 20 increments of random 3-D
+    straining at ~1e4 1/s (plastic flow on), and the next increment; ``diag``: diagonal F."""
+    dt = 1e-7
+    st = mat.init_state(n)
+    th = np.full(n, 293.0)
+    F = np.tile(np.eye(3), (n, 1, 1))
+    L = rng.normal(size=(n, 3, 3)) * 1e4
+    if diag:
+        L = L * np.eye(3)
+    L -= np.einsum("nii->n", L)[:, None, None] / 3 * np.eye(3)
+    for _ in range(20):
+        F1 = F + dt * L @ F
+        u = mat.update(F, F1, dt, th, st)
+        F, st, th = F1, u.state, u.theta
+    return F, F + dt * L @ F, dt, th, st
+
+
 def kernel_throughput(mat, n=100_000, seed=0):
     """States prepared by 20 increments of random 3-D straining at ~1e4 1/s (plastic flow on),
     then one more increment timed.  Two cases: general 3-D and axisymmetric-like (diagonal F)."""
     rng = np.random.default_rng(seed)
     out = {}
     for label, diag in (("general 3-D F", False), ("diagonal F (principal axes fixed)", True)):
-        dt = 1e-7
-        st = mat.init_state(n)
-        th = np.full(n, 293.0)
-        F = np.tile(np.eye(3), (n, 1, 1))
-        L = rng.normal(size=(n, 3, 3)) * 1e4
-        if diag:
-            L = L * np.eye(3)
-        L -= np.einsum("nii->n", L)[:, None, None] / 3 * np.eye(3)
-        for _ in range(20):
-            F1 = F + dt * L @ F
-            u = mat.update(F, F1, dt, th, st)
-            F, st, th = F1, u.state, u.theta
-        F1 = F + dt * L @ F
+        F, F1, dt, th, st = prepared_state(mat, n, rng, diag)
         sig = np.empty((n, 3, 3)); so = np.empty_like(st); to = np.empty(n); do = np.empty(n)
         status = np.zeros(n, dtype=np.int64)
         kern = lambda: mat.kernel(F, F1, dt, th, st, mat.vector, True, sig, so, to, do, status)

@@ -27,22 +27,7 @@ from bcpmat.langevin import inv_langevin_scalar
 from bcpmat.tensor3 import load3, mul3_nt, sym_eig3, sym_eigvals3
 
 sys.path.insert(0, str(Path(__file__).parent))
-
-
-def prepared_state(mat, n=100_000, seed=0):
-    """The state of bench_bcpmat.kernel_throughput (general 3-D F)."""
-    rng = np.random.default_rng(seed)
-    dt = 1e-7
-    st = mat.init_state(n)
-    th = np.full(n, 293.0)
-    F = np.tile(np.eye(3), (n, 1, 1))
-    L = rng.normal(size=(n, 3, 3)) * 1e4
-    L -= np.einsum("nii->n", L)[:, None, None] / 3 * np.eye(3)
-    for _ in range(20):
-        F1 = F + dt * L @ F
-        u = mat.update(F, F1, dt, th, st)
-        F, st, th = F1, u.state, u.theta
-    return F, F + dt * L @ F, dt, th, st
+from bench_bcpmat import prepared_state  # noqa: E402  (the same benchmark state)
 
 
 def _best(fn, n, repeat=7):
@@ -58,7 +43,7 @@ def _best(fn, n, repeat=7):
 def main():
     mat = bcpmat.Material(bcpmat.presets.table2())
     mod = mat._mod
-    F, F1, dt, th, st = prepared_state(mat)
+    F, F1, dt, th, st = prepared_state(mat, 100_000, np.random.default_rng(0))
     n = F.shape[0]
     p = mat.vector
     sig = np.empty((n, 3, 3)); so = np.empty_like(st); to = np.empty(n); do = np.empty(n)
@@ -80,8 +65,8 @@ def main():
           f"-> {a.mean() + np.maximum(b - 1, 0).mean():.2f} stress evaluations after the trial")
 
     dev_stress = mod._dev_stress_I
-    A = p[0] / p[20]
-    lam_L = p[1]
+    A = p[mod.P_MU_I] / p[mod.P_IL0_I]
+    lam_L = p[mod.P_LL_I]
 
     @nb.njit
     def t_load(F1):
@@ -147,11 +132,11 @@ def main():
     parts = [
         ("sym_eig3 (trial b_e: values + vectors)", _best(lambda: t_eig(F1), n) - base),
         ("sym_eigvals3 (Fp Fp^T, for eps_p)", _best(lambda: t_eigvals(F1), n) - base),
-        ("exact inverse Langevin, network N", _best(lambda: t_langevin_n(F1, p[4]), n) - base),
-        ("network I deviatoric stress + warm-started L^-1", _best(lambda: t_dev_stress(st, A, lam_L, p[20], p[22]), n)),
+        ("exact inverse Langevin, network N", _best(lambda: t_langevin_n(F1, p[mod.P_LL_N]), n) - base),
+        ("network I deviatoric stress + warm-started L^-1", _best(lambda: t_dev_stress(st, A, lam_L, p[mod.P_IL0_I], p[mod.P_DIL0_I]), n)),
         ("exp (libm)", _best(lambda: t_exp(F1), n)),
         ("log (libm)", _best(lambda: t_log(F1), n)),
-        ("pow (libm)", _best(lambda: t_pow(F1, p[7] - 1.0), n)),
+        ("pow (libm)", _best(lambda: t_pow(F1, p[mod.P_M] - 1.0), n)),
     ]
     print("building blocks (throughput, ns per call):")
     for name, t in parts:
