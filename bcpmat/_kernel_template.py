@@ -40,50 +40,16 @@ import math
 import numba as nb
 import numpy as np
 
+from bcpmat._kernel_layout import (  # noqa: F401  (names used by the generated kernels)
+    P_MU_I, P_LL_I, P_K_I, P_MU_N, P_LL_N, P_K_N, P_TAU, P_M, P_F1, P_E1, P_F2, P_E2, P_Q,
+    P_TH0, P_FTMIN, P_RHO, P_CP, P_BETA, P_GD0, P_ILMETH, P_IL0_I, P_IL0_N, P_DIL0_I, N_PBASE,
+    S_FP, S_EPSP, S_GDOT, S_WP, S_THINIT, S_CHAIN_N, S_CHAIN_I, S_PRESS, N_SBASE, SQ23, THIRD)
+from bcpmat._kernel_block import update_blocks
 from bcpmat.langevin import inv_langevin_deriv_near, inv_langevin_scalar
 from bcpmat.tensor3 import det3, inv3, load3, mul3, mul3_nt, sym_eig3, sym_eigvals3
 
-# ---- parameter vector layout (see bcpmat.params.BASE_PARAMETERS) ----
-P_MU_I = 0
-P_LL_I = 1
-P_K_I = 2
-P_MU_N = 3
-P_LL_N = 4
-P_K_N = 5
-P_TAU = 6
-P_M = 7
-P_F1 = 8
-P_E1 = 9
-P_F2 = 10
-P_E2 = 11
-P_Q = 12
-P_TH0 = 13
-P_FTMIN = 14
-P_RHO = 15
-P_CP = 16
-P_BETA = 17
-P_GD0 = 18
-P_ILMETH = 19
-P_IL0_I = 20
-P_IL0_N = 21
-P_DIL0_I = 22
-N_PBASE = 23
-
-# ---- state vector layout ----
-S_FP = 0
-S_EPSP = 9
-S_GDOT = 10
-S_WP = 11
-S_THINIT = 12
-S_CHAIN_N = 13
-S_CHAIN_I = 14
-S_PRESS = 15
-N_SBASE = 16
-
-SQ23 = math.sqrt(2.0 / 3.0)
-THIRD = 1.0 / 3.0
-
 # >>> HOOKS (replaced by bcpmat.codegen)
+HAS_ANY_HOOKS = False
 HAS_FLOW_HOOKS = False
 HAS_HEAT_HOOKS = False
 HAS_VISCOUS_HOOKS = False
@@ -608,9 +574,21 @@ def _substep(Fa, Fb, dt, th_n, st, k, so, p, adiabatic, sig):
 
 @nb.njit(cache=True, error_model="numpy")
 def update_points(Fn, F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out, diss_out, status_out):
-    """Vectorised stress update of N points (one compiled loop; see ``point_update``)."""
+    """Vectorised stress update of N points (see ``point_update``).
+
+    The base model with the exact inverse Langevin function goes through the block (SIMD) kernel
+    ``bcpmat._kernel_block.update_blocks`` first, which leaves status -1 on every point it does not
+    finish (and the last N mod BLOCK points); those, and every point of a material with effects or
+    a Langevin approximant, are updated here by the point kernel.
+    """
     n = Fn.shape[0]
+    done = 0
+    if (not HAS_ANY_HOOKS and p[P_ILMETH] == 0.0 and state.shape[1] == N_SBASE
+            and dt > 0.0 and math.isfinite(dt)):
+        done = update_blocks(F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out, diss_out, status_out)
     for i in range(n):
+        if i < done and status_out[i] == 0:
+            continue
         # = point_update, with the reference-count-free first attempt called directly
         th, d, stt, it = _point_first(Fn, F1, i, dt, theta[i], state, state_out, p, adiabatic, sig)
         if stt == 4:

@@ -25,7 +25,8 @@ _BEGIN = "# >>> HOOKS (replaced by bcpmat.codegen)"
 _END = "# <<< HOOKS"
 _LOADED: dict[str, object] = {}
 _MEMO: dict[tuple, object] = {}  # in-process: effect list -> module, skips re-hashing
-_DEPENDENCIES = ("langevin.py", "tensor3.py", "effects_builtin.py", "effects_viscous.py")
+_DEPENDENCIES = ("langevin.py", "tensor3.py", "vmath.py", "_kernel_layout.py", "_kernel_block.py",
+                 "effects_builtin.py", "effects_viscous.py")
 _HOOK_ARGS = "theta, eps_p, pressure, gdot, d_eff, theta_init"
 
 
@@ -48,6 +49,7 @@ def _hooks_source(effects: list[Effect], offsets: list[int]) -> str:
         calls[eff.kind].append(f"_h{i}(p[{off}:{off + k}], {_HOOK_ARGS})")
     needs_rate = any(e.needs_rate or e.kind == "viscous_stress" for e in effects)
     lines += [
+        f"HAS_ANY_HOOKS = {bool(effects)}",
         f"HAS_FLOW_HOOKS = {bool(calls['flow_factor'])}",
         f"HAS_HEAT_HOOKS = {bool(calls['heat'])}",
         f"HAS_VISCOUS_HOOKS = {bool(calls['viscous_stress'])}",

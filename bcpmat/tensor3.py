@@ -10,6 +10,8 @@ import math
 import numba as nb
 import numpy as np
 
+from bcpmat.vmath import vacos, vsincos_third, vsqrt
+
 __all__ = ["det3", "inv3", "mul3", "mul3_nt", "sym_eig3", "sym_eigvals3", "load3", "sym_eig3_array"]
 
 _OPTS = dict(cache=True, error_model="numpy", inline="always")
@@ -66,21 +68,19 @@ def _trig_roots(a):
     b00 = a00 - q; b11 = a11 - q; b22 = a22 - q
     off2 = a01 * a01 + a02 * a02 + a12 * a12
     p2 = (b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * off2) / 6.0
-    scale = abs(a00) + abs(a11) + abs(a22) + math.sqrt(off2) + 1e-300
-    if p2 <= (1e-15 * scale) ** 2:
+    scale = abs(a00) + abs(a11) + abs(a22) + vsqrt(off2) + 1e-300
+    if p2 <= (1e-15 * scale) * (1e-15 * scale):
         return True, a00, a11, a22
-    pp = math.sqrt(p2)
+    pp = vsqrt(p2)
     detb = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02))
     r = detb / (2.0 * pp * pp * pp)
-    if r <= -1.0:
-        phi = math.pi / 3.0
-    elif r >= 1.0:
-        phi = 0.0
-    else:
-        phi = math.acos(r) / 3.0
-    # cos(phi + 2 pi/3) = -(cos phi + sqrt(3) sin phi) / 2: sin and cos of one argument (one sincos)
-    c = math.cos(phi)
-    s = math.sin(phi)
+    r = r if r > -1.0 else -1.0
+    r = r if r < 1.0 else 1.0
+    phi = vacos(r) / 3.0
+    # cos(phi + 2 pi/3) = -(cos phi + sqrt(3) sin phi) / 2: sin and cos of one argument, phi in
+    # [0, pi/3]; acos, sin and cos from bcpmat.vmath (plain arithmetic: vectorisable in the block
+    # kernel's loops over points)
+    s, c = vsincos_third(phi)
     l1 = q + 2.0 * pp * c
     l3 = q - pp * (c + SQRT3 * s)
     return False, l1, 3.0 * q - l1 - l3, l3
@@ -119,13 +119,13 @@ def sym_eig3(a):
         ux = c1x; uy = c1y; uz = c1z; nn = n1
     else:
         ux = c2x; uy = c2y; uz = c2z; nn = n2
-    inv = 1.0 / math.sqrt(nn)
+    inv = 1.0 / vsqrt(nn)
     ux *= inv; uy *= inv; uz *= inv
     if abs(ux) > 0.6:
         tx = -uy; ty = ux; tz = 0.0
     else:
         tx = 0.0; ty = -uz; tz = uy
-    inv = 1.0 / math.sqrt(tx * tx + ty * ty + tz * tz)
+    inv = 1.0 / vsqrt(tx * tx + ty * ty + tz * tz)
     e1x = tx * inv; e1y = ty * inv; e1z = tz * inv
     e2x = uy * e1z - uz * e1y; e2y = uz * e1x - ux * e1z; e2z = ux * e1y - uy * e1x
     au_x = a00 * ux + a01 * uy + a02 * uz; au_y = a01 * ux + a11 * uy + a12 * uz; au_z = a02 * ux + a12 * uy + a22 * uz
@@ -137,8 +137,8 @@ def sym_eig3(a):
     m12 = e1x * a2x + e1y * a2y + e1z * a2z
     if abs(m12) > 1e-300:
         th = (m22 - m11) / (2.0 * m12)
-        t = math.copysign(1.0, th) / (abs(th) + math.sqrt(th * th + 1.0))
-        c = 1.0 / math.sqrt(t * t + 1.0)
+        t = math.copysign(1.0, th) / (abs(th) + vsqrt(th * th + 1.0))
+        c = 1.0 / vsqrt(t * t + 1.0)
         s = t * c
     else:
         t = 0.0; c = 1.0; s = 0.0
