@@ -32,7 +32,7 @@ from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
 
-__all__ = ["f2i", "i2f", "vsqrt", "vexp", "vlog", "vpow", "vacos", "vsincos_third"]
+__all__ = ["f2i", "i2f", "vsqrt", "prefer_wide_vectors", "vexp", "vlog", "vpow", "vacos", "vsincos_third"]
 
 _OPTS = dict(cache=True, error_model="numpy", forceinline=True)
 
@@ -73,6 +73,23 @@ def vsqrt(typingctx, x):
         return builder.call(fn, args)
 
     return types.float64(types.float64), codegen
+
+
+@intrinsic
+def prefer_wide_vectors(typingctx):
+    """Ask LLVM to vectorise the calling function with the widest vectors the CPU has (512-bit
+    with AVX-512; LLVM's default for recent Intel CPUs is 256-bit).  Emits no code: it sets the
+    function attribute ``"prefer-vector-width"="512"`` on the function being compiled.  llvmlite
+    only lets known enum attributes through ``attributes.add``, so the string attribute goes in
+    with ``set.add``; if a future llvmlite refuses it, this does nothing (256-bit vectors)."""
+    def codegen(context, builder, signature, args):
+        try:
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        except Exception:  # noqa: BLE001  (an optimisation hint only)
+            pass
+        return context.get_dummy_value()
+
+    return types.none(), codegen
 
 
 _LOG2E = 1.4426950408889634
