@@ -222,7 +222,7 @@ def _trial(w, i, p, dt, adiabatic):
     Fpi, dFp = inv3(Fp)
     ok = ok and dFp > 0.0 and dFp < 1e300
     be = mul3_nt(mul3(F, Fpi), mul3(F, Fpi))
-    wv, Q = sym_eig3(be)
+    wv, Q = sym_eig3(be, True)
     ok = ok and wv[0] > 1e-300 and wv[1] > 1e-300 and wv[2] > 1e-300
     et0 = 0.5 * vlog(wv[0]); et1 = 0.5 * vlog(wv[1]); et2 = 0.5 * vlog(wv[2])
     lnJ3 = (et0 + et1 + et2) * THIRD
@@ -441,7 +441,7 @@ def _finish(w, i, p, dt, adiabatic):
     Fpn = (Fpn[0] * corr, Fpn[1] * corr, Fpn[2] * corr, Fpn[3] * corr, Fpn[4] * corr, Fpn[5] * corr,
            Fpn[6] * corr, Fpn[7] * corr, Fpn[8] * corr)
     _store9(w, W_FPN, i, Fpn)
-    wp = sym_eigvals3(mul3_nt(Fpn, Fpn))
+    wp = sym_eigvals3(mul3_nt(Fpn, Fpn), True)
     l0 = 0.5 * vlog(wp[0]); l2 = 0.5 * vlog(wp[2])
     l1 = -(l0 + l2)
     w[W_EPSP * BLOCK + i] = vsqrt(2.0 / 3.0 * (l0 * l0 + l1 * l1 + l2 * l2))

@@ -58,10 +58,13 @@ def mul3_nt(a, b):
 
 
 @nb.njit(**_OPTS)
-def _trig_roots(a):
+def _trig_roots(a, vectorisable):
     """(degenerate, largest, middle, smallest) eigenvalue of a symmetric 9-tuple by the
     trigonometric (Cardano) solution; ``degenerate`` (all three equal to round-off) returns the
-    diagonal as the roots.  Shared by ``sym_eig3`` and ``sym_eigvals3``."""
+    diagonal as the roots.  Shared by ``sym_eig3`` and ``sym_eigvals3``.  ``vectorisable`` (a
+    compile-time constant at each call site): acos, sin and cos from ``bcpmat.vmath`` (plain
+    arithmetic, for the block kernel's SIMD loops) instead of libm (shorter latency, for the point
+    kernel); both agree to a few ulp."""
     a00 = a[0]; a11 = a[4]; a22 = a[8]
     a01 = 0.5 * (a[1] + a[3]); a02 = 0.5 * (a[2] + a[6]); a12 = 0.5 * (a[5] + a[7])
     q = (a00 + a11 + a22) / 3.0
@@ -76,18 +79,22 @@ def _trig_roots(a):
     r = detb / (2.0 * pp * pp * pp)
     r = r if r > -1.0 else -1.0
     r = r if r < 1.0 else 1.0
-    phi = vacos(r) / 3.0
     # cos(phi + 2 pi/3) = -(cos phi + sqrt(3) sin phi) / 2: sin and cos of one argument, phi in
-    # [0, pi/3]; acos, sin and cos from bcpmat.vmath (plain arithmetic: vectorisable in the block
-    # kernel's loops over points)
-    s, c = vsincos_third(phi)
+    # [0, pi/3] (libm fuses them into one sincos)
+    if vectorisable:
+        phi = vacos(r) / 3.0
+        s, c = vsincos_third(phi)
+    else:
+        phi = math.acos(r) / 3.0
+        c = math.cos(phi)
+        s = math.sin(phi)
     l1 = q + 2.0 * pp * c
     l3 = q - pp * (c + SQRT3 * s)
     return False, l1, 3.0 * q - l1 - l3, l3
 
 
 @nb.njit(**_OPTS)
-def sym_eig3(a):
+def sym_eig3(a, vectorisable=False):
     """Eigen-decomposition of a symmetric 3x3 9-tuple: returns (w0, w1, w2), Q (9-tuple, columns
     are eigenvectors), ``a = Q diag(w) Q^T``, Q orthonormal.
 
@@ -97,10 +104,11 @@ def sym_eig3(a):
     by the Rayleigh quotient; the other two come from an exact 2x2 rotation in the orthogonal plane.
     Where two eigenvalues nearly coincide the vectors in their plane are arbitrary but orthonormal,
     which leaves isotropic tensor functions ``Q diag(f(w)) Q^T`` accurate to machine precision.
+    ``vectorisable``: see ``_trig_roots`` (True inside the block kernel).
     """
     a00 = a[0]; a11 = a[4]; a22 = a[8]
     a01 = 0.5 * (a[1] + a[3]); a02 = 0.5 * (a[2] + a[6]); a12 = 0.5 * (a[5] + a[7])
-    degenerate, l1, l2, l3 = _trig_roots(a)
+    degenerate, l1, l2, l3 = _trig_roots(a, vectorisable)
     if degenerate:
         return (a00, a11, a22), (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
     lam = l1 if (l1 - l2) >= (l2 - l3) else l3             # most isolated
@@ -148,7 +156,7 @@ def sym_eig3(a):
 
 
 @nb.njit(**_OPTS)
-def sym_eigvals3(a):
+def sym_eigvals3(a, vectorisable=False):
     """Eigenvalues (largest, middle, smallest) of a symmetric 3x3 9-tuple, without eigenvectors.
 
     Trigonometric (Cardano) solution as in ``sym_eig3``: the largest and smallest roots from the
@@ -158,16 +166,17 @@ def sym_eigvals3(a):
     off by up to ~1e-8 of the deviator, in opposite directions (acos near +-1), so symmetric
     functions of the three such as eq. 8 stay exact to second order (``tests/bcpmat/test_tensor3.py``).
     Where the individual values of a pair matter use ``sym_eig3`` (Rayleigh quotient + 2x2 rotation).
+    ``vectorisable``: see ``_trig_roots``.
     """
-    _, l1, l2, l3 = _trig_roots(a)
+    _, l1, l2, l3 = _trig_roots(a, vectorisable)
     return l1, l2, l3
 
 
 @nb.njit(cache=True)
-def sym_eig3_array(a):
+def sym_eig3_array(a, vectorisable=False):
     """NumPy-facing wrapper: (w (3,), Q (3, 3)) of a symmetric (3, 3) array (for tests)."""
     t = (a[0, 0], a[0, 1], a[0, 2], a[1, 0], a[1, 1], a[1, 2], a[2, 0], a[2, 1], a[2, 2])
-    w, q = sym_eig3(t)
+    w, q = sym_eig3(t, vectorisable)
     W = np.empty(3)
     Q = np.empty((3, 3))
     for i in range(3):

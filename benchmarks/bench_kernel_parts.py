@@ -3,14 +3,17 @@
 Prints, on the state of ``bench_bcpmat.py`` (N = 1e5 points after 20 increments of random 3-D
 straining at ~1e4 1/s, full Table 2 model, adiabatic):
 
-1. the whole update per point (the compiled ``update_points`` loop), ns;
-2. the local Newton iterations per point (stage A: scalar Newton along the trial direction,
+1. the whole update per point (the compiled ``update_points``: the block (SIMD) kernel, then the
+   point kernel for whatever it leaves), ns; the share of points the block kernel finishes; and
+   the point kernel alone on every point (as for materials with effects), ns;
+2. the point kernel's local Newton iterations per point (stage A: scalar Newton along the trial direction,
    stage B: 4x4 Newton on (e, x)); every iteration but stage B's first evaluates network I's
    stress once (3 exp, a warm-started inverse Langevin, f_eps, x^(m-1));
 3. the cost of the building blocks on the same inputs, one at a time in a loop over the points
    (throughput, ns per call): the trial eigen-decomposition ``sym_eig3`` of b_e, the eigenvalues
    ``sym_eigvals3`` of Fp Fp^T (for eps_p), network N's exact inverse Langevin, one evaluation of
-   network I's deviatoric stress with its warm start, and libm's exp, log and pow.
+   network I's deviatoric stress with its warm start, and libm's exp, log and pow against
+   ``bcpmat.vmath``'s vexp, vlog and vpow in the same (then vectorised) loops.
 
 Run (one core): taskset -c 0 python benchmarks/bench_kernel_parts.py
 """
@@ -23,8 +26,10 @@ import numba as nb
 import numpy as np
 
 import bcpmat
+from bcpmat._kernel_block import update_blocks
 from bcpmat.langevin import inv_langevin_scalar
 from bcpmat.tensor3 import load3, mul3_nt, sym_eig3, sym_eigvals3
+from bcpmat.vmath import vexp, vlog, vpow
 
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_bcpmat import prepared_state  # noqa: E402  (the same benchmark state)
@@ -50,8 +55,20 @@ def main():
     status = np.zeros(n, dtype=np.int64)
     total = _best(lambda: mat.kernel(F, F1, dt, th, st, p, True, sig, so, to, do, status), n)
     print(f"whole update: {total:.0f} ns per point ({1e9 / total:.3e} point-updates/s)")
+    status[:] = 99
+    done = update_blocks(F1, dt, th, st, p, True, sig, so, to, do, status)
+    print(f"points finished by the block kernel: {np.count_nonzero(status[:done] == 0) / n:.2%} "
+          f"(the rest by the point kernel)")
 
     point_update = mod.point_update
+
+    @nb.njit
+    def point_loop(F, F1, dt, th, st, p, so, sig, to, do, status):
+        for i in range(F.shape[0]):
+            to[i], do[i], status[i], _ = point_update(F, F1, i, dt, th[i], st, so, p, True, sig)
+
+    t_point = _best(lambda: point_loop(F, F1, dt, th, st, p, so, sig, to, do, status), n)
+    print(f"point kernel alone: {t_point:.0f} ns per point ({1e9 / t_point:.3e} point-updates/s)")
 
     @nb.njit
     def iterations(F, F1, dt, th, st, p, so, sig, out):
@@ -128,6 +145,26 @@ def main():
             acc += F1[i, 0, 0] ** m
         return acc
 
+    # vmath against libm in loops that write an array (an accumulating sum would not vectorise)
+    xs = np.ascontiguousarray(F1[:, 0, 0])
+    ys = np.ascontiguousarray(F1[:, 0, 1])
+    out = np.empty(n)
+
+    @nb.njit(error_model="numpy")
+    def t_vexp(x, out):
+        for i in range(x.size):
+            out[i] = vexp(x[i])
+
+    @nb.njit(error_model="numpy")
+    def t_vlog(x, out):
+        for i in range(x.size):
+            out[i] = vlog(x[i])
+
+    @nb.njit(error_model="numpy")
+    def t_vpow(x, m, out):
+        for i in range(x.size):
+            out[i] = vpow(x[i], m)
+
     base = _best(lambda: t_load(F1), n)
     parts = [
         ("sym_eig3 (trial b_e: values + vectors)", _best(lambda: t_eig(F1), n) - base),
@@ -137,6 +174,9 @@ def main():
         ("exp (libm)", _best(lambda: t_exp(F1), n)),
         ("log (libm)", _best(lambda: t_log(F1), n)),
         ("pow (libm)", _best(lambda: t_pow(F1, p[mod.P_M] - 1.0), n)),
+        ("vexp (bcpmat.vmath, vectorised loop)", _best(lambda: t_vexp(ys, out), n)),
+        ("vlog (bcpmat.vmath, vectorised loop)", _best(lambda: t_vlog(xs, out), n)),
+        ("vpow (bcpmat.vmath, vectorised loop)", _best(lambda: t_vpow(xs, p[mod.P_M] - 1.0, out), n)),
     ]
     print("building blocks (throughput, ns per call):")
     for name, t in parts:

@@ -2,7 +2,8 @@
 
 Both the trial decomposition of b_e (``sym_eig3``: values and vectors) and the eps_p eigenvalues
 (``sym_eigvals3``) must be accurate for isolated, repeated (uniaxial, virgin) and nearly repeated
-eigenvalues, in any orientation.
+eigenvalues, in any orientation; both with libm's acos/sin/cos (point kernel) and with
+``bcpmat.vmath``'s (``vectorisable=True``, the block kernel).
 """
 import numba as nb
 import numpy as np
@@ -12,8 +13,8 @@ from bcpmat.tensor3 import sym_eig3_array, sym_eigvals3
 
 
 @nb.njit(cache=True)
-def _eigvals(a):
-    w = sym_eigvals3((a[0, 0], a[0, 1], a[0, 2], a[1, 0], a[1, 1], a[1, 2], a[2, 0], a[2, 1], a[2, 2]))
+def _eigvals(a, vectorisable):
+    w = sym_eigvals3((a[0, 0], a[0, 1], a[0, 2], a[1, 0], a[1, 1], a[1, 2], a[2, 0], a[2, 1], a[2, 2]), vectorisable)
     return np.array([w[0], w[1], w[2]])
 
 
@@ -41,10 +42,11 @@ def _cases(seed=7, n=400):
     return out
 
 
+@pytest.mark.parametrize("vec", [False, True], ids=["libm", "vmath"])
 @pytest.mark.parametrize("A", _cases())
-def test_sym_eig3_reconstructs_and_orders(A):
+def test_sym_eig3_reconstructs_and_orders(A, vec):
     A = 0.5 * (A + A.T)
-    w, Q = sym_eig3_array(A)
+    w, Q = sym_eig3_array(A, vec)
     scale = np.abs(np.linalg.eigvalsh(A)).max()
     assert np.abs(Q.T @ Q - np.eye(3)).max() < 1e-14
     assert np.abs(Q @ np.diag(w) @ Q.T - A).max() < 2e-15 * scale * 10
@@ -56,14 +58,15 @@ def test_sym_eig3_reconstructs_and_orders(A):
     assert np.abs(L - L_ref).max() < 1e-13 * max(1.0, np.abs(L_ref).max())
 
 
+@pytest.mark.parametrize("vec", [False, True], ids=["libm", "vmath"])
 @pytest.mark.parametrize("A", _cases(seed=11, n=200))
-def test_sym_eigvals3_against_lapack(A):
+def test_sym_eigvals3_against_lapack(A, vec):
     """The trigonometric roots: the isolated eigenvalue and the trace are exact to round-off; the two
     members of a (nearly) repeated pair may each be off by ~1e-8 of the deviator, in opposite
     directions (acos near +-1), which leaves symmetric functions such as eps_p (eq. 8) exact to
     second order: that is the contract tested here."""
     A = 0.5 * (A + A.T)
-    w = _eigvals(A)
+    w = _eigvals(A, vec)
     ref = np.linalg.eigvalsh(A)[::-1]              # largest, middle, smallest
     scale = np.abs(ref).max()
     dev = max(ref[0] - ref[2], 1e-300)
