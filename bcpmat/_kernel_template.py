@@ -31,6 +31,11 @@ parameter vector; J_e = sqrt(det b_e) and eps_p uses det(Fp Fp^T) = 1 (two logar
 Where the time goes: ``benchmarks/bench_kernel_parts.py`` (the trial eigen-decomposition and four
 network-I stress evaluations per point dominate; see docs/constitutive.md, "Performance").
 
+This is the *point kernel*, the reference implementation.  For the base model with the exact
+inverse Langevin function, ``update_points`` first runs the *block kernel*
+(``bcpmat._kernel_block``: the same integration vectorised across 32 points, ~3x faster) and
+redoes here only the points it leaves (status -1).
+
 Status codes returned per point: 0 ok, 1 network-N locking stretch reached, 2 network-I locking
 stretch reached, 3 invalid deformation gradient (NaN/inf or det F <= 0), 4 local Newton failed after
 sub-stepping, 5 invalid temperature, 6 invalid time step, 7 invalid state.

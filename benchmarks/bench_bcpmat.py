@@ -17,6 +17,7 @@ import numpy as np
 
 import bcpmat
 from bcpmat import drivers
+from bcpmat.codegen import block_module
 
 
 def _best(fn, repeat=5, clock=time.perf_counter):
@@ -61,7 +62,11 @@ def kernel_throughput(mat, n=100_000, seed=0):
         # the kernel is single-threaded: its CPU time is the wall time on an unshared core (on a
         # shared machine the CPU-time figure is the more stable one; run with taskset -c 0)
         t_cpu = _best(kern, clock=time.process_time)
-        out[label] = (n / t, n / t_cpu, float(np.median(st[:, 9])), float(np.median(st[:, 10])))
+        # share of the points the block (SIMD) kernel finished itself (the rest: point kernel)
+        status[:] = 99
+        done = block_module().update_blocks(F1, dt, th, st, mat.vector, True, sig, so, to, do, status)
+        share = np.count_nonzero(status[:done] == 0) / n
+        out[label] = (n / t, n / t_cpu, float(np.median(st[:, 9])), float(np.median(st[:, 10])), share)
     return out
 
 
@@ -70,9 +75,10 @@ def main():
     mat = bcpmat.Material(bcpmat.presets.table2())
     drivers.uniaxial_stress(mat, 1e3, 0.01, n_steps=2)
     print(f"kernel load (compile on first ever run, cached after): {time.perf_counter() - t0:.2f} s")
-    for label, (rate, rate_cpu, eps, gdot) in kernel_throughput(mat).items():
+    for label, (rate, rate_cpu, eps, gdot, share) in kernel_throughput(mat).items():
         print(f"kernel throughput, N=1e5, one increment, {label}: {rate:.3e} point-updates/s "
-              f"({rate_cpu:.3e} per CPU-second; median eps_p {eps:.3f}, gdot_p {gdot:.2e} 1/s)  [goal >= 2e6]")
+              f"({rate_cpu:.3e} per CPU-second; median eps_p {eps:.3f}, gdot_p {gdot:.2e} 1/s; "
+              f"{share:.1%} finished by the block kernel)  [goal >= 2e6]")
     for rate in (1e-3, 1e3, 1e5):
         t = _best(lambda: drivers.uniaxial_stress(mat, rate, 1.0, n_steps=1000), repeat=7)
         print(f"uniaxial compression curve, 1000 increments to strain 1.0 at {rate:g} 1/s: {t * 1e3:.2f} ms  [goal < 5 ms]")

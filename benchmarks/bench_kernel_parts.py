@@ -26,7 +26,7 @@ import numba as nb
 import numpy as np
 
 import bcpmat
-from bcpmat._kernel_block import update_blocks
+from bcpmat.codegen import block_module
 from bcpmat.langevin import inv_langevin_scalar
 from bcpmat.tensor3 import load3, mul3_nt, sym_eig3, sym_eigvals3
 from bcpmat.vmath import vexp, vlog, vpow
@@ -56,7 +56,7 @@ def main():
     total = _best(lambda: mat.kernel(F, F1, dt, th, st, p, True, sig, so, to, do, status), n)
     print(f"whole update: {total:.0f} ns per point ({1e9 / total:.3e} point-updates/s)")
     status[:] = 99
-    done = update_blocks(F1, dt, th, st, p, True, sig, so, to, do, status)
+    done = block_module().update_blocks(F1, dt, th, st, p, True, sig, so, to, do, status)
     print(f"points finished by the block kernel: {np.count_nonzero(status[:done] == 0) / n:.2%} "
           f"(the rest by the point kernel)")
 

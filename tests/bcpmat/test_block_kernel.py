@@ -11,7 +11,11 @@ import numpy as np
 import pytest
 
 import bcpmat
-from bcpmat._kernel_block import BLOCK, update_blocks
+from bcpmat.codegen import block_module
+
+_BLOCK_MOD = block_module()  # the hashed copy the kernels use (see bcpmat.codegen)
+BLOCK = _BLOCK_MOD.BLOCK
+update_blocks = _BLOCK_MOD.update_blocks
 
 
 def _point_kernel(mat, Fn, F1, dt, th, st, adiabatic):
@@ -146,3 +150,12 @@ def test_effects_and_approximants_use_the_point_kernel(table2):
         u = m.update(Fn, F1, dt, th, st)
         rsig, *_ = _point_kernel(m, Fn, F1, dt, th, st, True)
         np.testing.assert_array_equal(u.sigma, rsig)
+
+
+def test_kernels_use_the_hashed_block_module(mat):
+    """The generated kernels call the block kernel from its hashed copy (bcpmat.codegen), whose
+    name changes with its source and the helpers it inlines, never from bcpmat/_kernel_block.py
+    (numba's cache would not notice a change of the helpers there)."""
+    name = mat._mod.update_blocks.py_func.__module__
+    assert name == _BLOCK_MOD.__name__ and name.startswith("bcpmat_block_")
+    assert mat._mod.update_blocks is _BLOCK_MOD.update_blocks
