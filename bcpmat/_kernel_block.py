@@ -37,7 +37,7 @@ from bcpmat._kernel_layout import (
     N_SBASE, P_BETA, P_CP, P_DIL0_I, P_E1, P_E2, P_F1, P_F2, P_FTMIN, P_GD0, P_IL0_I, P_IL0_N,
     P_K_I, P_K_N, P_LL_I, P_LL_N, P_M, P_MU_I, P_MU_N, P_Q, P_RHO, P_TAU, P_TH0, S_CHAIN_I,
     S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP, SQ23, THIRD)
-from bcpmat.tensor3 import det3, inv3, mul3, mul3_nt, sym_eig3, sym_eigvals3
+from bcpmat.tensor3 import bordered_solve3, det3, inv3, mul3, mul3_nt, q_diag_qt3, sym_eig3, sym_eigvals3
 from bcpmat.vmath import prefer_wide_vectors, vexp, vlog, vpow, vsqrt
 
 __all__ = ["BLOCK", "N_STAGE_A", "N_STAGE_B", "update_blocks"]
@@ -197,7 +197,8 @@ def _store9(w, row, i, t):
 
 @nb.njit(**_OPTS)
 def _load9(w, row, i):
-    return (w[row * BLOCK + i], w[(row + 1) * BLOCK + i], w[(row + 2) * BLOCK + i], w[(row + 3) * BLOCK + i], w[(row + 4) * BLOCK + i], w[(row + 5) * BLOCK + i],
+    return (w[row * BLOCK + i], w[(row + 1) * BLOCK + i], w[(row + 2) * BLOCK + i],
+            w[(row + 3) * BLOCK + i], w[(row + 4) * BLOCK + i], w[(row + 5) * BLOCK + i],
             w[(row + 6) * BLOCK + i], w[(row + 7) * BLOCK + i], w[(row + 8) * BLOCK + i])
 
 
@@ -230,7 +231,8 @@ def _trial(w, i, p, dt, adiabatic):
     Je = vsqrt(wv[0] * wv[1] * wv[2])
     A = p[P_MU_I] / (Je * p[P_IL0_I])
     lam_L = p[P_LL_I]
-    tau, xI, s0, s1, s2, d, yr, dyr, okI = _dev_stress_I(et0, et1, et2, A, lam_L, 1.0 / lam_L, p[P_IL0_I], p[P_DIL0_I], True)
+    tau, xI, s0, s1, s2, d, yr, dyr, okI = _dev_stress_I(et0, et1, et2, A, lam_L, 1.0 / lam_L,
+                                                         p[P_IL0_I], p[P_DIL0_I], True)
     ok = ok and okI and tau > 1e-300 * p[P_MU_I]
     itau = 1.0 / tau
     N0 = s0 * itau; N1 = s1 * itau; N2 = s2 * itau
@@ -279,7 +281,8 @@ def _trial(w, i, p, dt, adiabatic):
 def _eval(w, i, p, e0, e1, e2):
     """Network I stress at elastic strains e (warm-started L^-1); updates the warm start and the
     stored stress, tangent and check flag; returns (tau, s0, s1, s2, d)."""
-    tau, xI, s0, s1, s2, d, yr, dyr, ok = _dev_stress_I(e0, e1, e2, w[W_A * BLOCK + i], p[P_LL_I], w[W_XR * BLOCK + i], w[W_YR * BLOCK + i], w[W_DYR * BLOCK + i], False)
+    tau, xI, s0, s1, s2, d, yr, dyr, ok = _dev_stress_I(e0, e1, e2, w[W_A * BLOCK + i], p[P_LL_I], w[W_XR * BLOCK + i],
+                                                        w[W_YR * BLOCK + i], w[W_DYR * BLOCK + i], False)
     w[W_XR * BLOCK + i] = xI
     w[W_YR * BLOCK + i] = yr
     w[W_DYR * BLOCK + i] = dyr
@@ -301,7 +304,9 @@ def _stage_a(w, i, p, dt, it, last):
     dgam = dt * gd0 * xm1 * x
     ddg = dt * gd0 * m * xm1
     N0 = w[W_N * BLOCK + i]; N1 = w[(W_N + 1) * BLOCK + i]; N2 = w[(W_N + 2) * BLOCK + i]
-    e0 = w[W_ET * BLOCK + i] - dgam * N0; e1 = w[(W_ET + 1) * BLOCK + i] - dgam * N1; e2 = w[(W_ET + 2) * BLOCK + i] - dgam * N2
+    e0 = w[W_ET * BLOCK + i] - dgam * N0
+    e1 = w[(W_ET + 1) * BLOCK + i] - dgam * N1
+    e2 = w[(W_ET + 2) * BLOCK + i] - dgam * N2
     tau, s0, s1, s2, d = _eval(w, i, p, e0, e1, e2)
     _store3(w, W_E, i, (e0, e1, e2))
     w[W_XM1 * BLOCK + i] = xm1
@@ -367,7 +372,8 @@ def _stage_b(w, i, p, dt, it):
     ra1 = -(e1 - et1 + dgam * n1)
     ra2 = -(e2 - et2 + dgam * n2)
     r4 = -(tau - S * x) * sc
-    conv = conv or (abs(ra0) <= 1e-14 and abs(ra1) <= 1e-14 and abs(ra2) <= 1e-14 and abs(r4) <= 1e-12 * w[W_TAUTR * BLOCK + i] * sc)
+    conv = conv or (abs(ra0) <= 1e-14 and abs(ra1) <= 1e-14 and abs(ra2) <= 1e-14
+                    and abs(r4) <= 1e-12 * w[W_TAUTR * BLOCK + i] * sc)
     w[W_CONV * BLOCK + i] = 1.0 if conv else 0.0
     Am = (1.0 + dgam * (d[0] - n0 * g0) * it_, dgam * (d[1] - n0 * g1) * it_, dgam * (d[2] - n0 * g2) * it_,
           dgam * (d[3] - n1 * g0) * it_, 1.0 + dgam * (d[4] - n1 * g1) * it_, dgam * (d[5] - n1 * g2) * it_,
@@ -377,21 +383,13 @@ def _stage_b(w, i, p, dt, it):
     dd0 = (g0 - cfac * g0) * sc; dd1 = (g1 - cfac * g1) * sc; dd2 = (g2 - cfac * g2) * sc
     dS_dx = S * (dfe / fe * SQ23 * ddg + dft / ft * cth * tau * ddg)
     kk = (-S - x * dS_dx) * sc
-    c0 = n0 * ddg; c1 = n1 * ddg; c2 = n2 * ddg
-    u0 = Ai[0] * ra0 + Ai[1] * ra1 + Ai[2] * ra2
-    u1 = Ai[3] * ra0 + Ai[4] * ra1 + Ai[5] * ra2
-    u2 = Ai[6] * ra0 + Ai[7] * ra1 + Ai[8] * ra2
-    v0 = Ai[0] * c0 + Ai[1] * c1 + Ai[2] * c2
-    v1 = Ai[3] * c0 + Ai[4] * c1 + Ai[5] * c2
-    v2 = Ai[6] * c0 + Ai[7] * c1 + Ai[8] * c2
-    schur = kk - (dd0 * v0 + dd1 * v1 + dd2 * v2)
-    dx = (r4 - (dd0 * u0 + dd1 * u1 + dd2 * u2)) / schur
+    du0, du1, du2, dx, _ = bordered_solve3(Ai, ra0, ra1, ra2, n0 * ddg, n1 * ddg, n2 * ddg, dd0, dd1, dd2, kk, r4)
     xn = x + dx
     xn = xn if xn > 0.0 else 0.5 * x
     # frozen points keep (e, x): their next evaluation reproduces this one
-    w[W_E * BLOCK + i] = e0 if conv else e0 + u0 - v0 * dx
-    w[(W_E + 1) * BLOCK + i] = e1 if conv else e1 + u1 - v1 * dx
-    w[(W_E + 2) * BLOCK + i] = e2 if conv else e2 + u2 - v2 * dx
+    w[W_E * BLOCK + i] = e0 if conv else e0 + du0
+    w[(W_E + 1) * BLOCK + i] = e1 if conv else e1 + du1
+    w[(W_E + 2) * BLOCK + i] = e2 if conv else e2 + du2
     w[W_X * BLOCK + i] = x if conv else xn
 
 
@@ -407,30 +405,17 @@ def _finish(w, i, p, dt, adiabatic):
     pN = w[W_PN * BLOCK + i]
     b = _load9(w, W_B, i)
     # sigma = Q diag(s_I + p_I) Q^T + c_N dev(b*) + p_N I   (eq. 10)
-    sg = (Q[0] * sI0 * Q[0] + Q[1] * sI1 * Q[1] + Q[2] * sI2 * Q[2] + cN * (Jm23 * b[0] - trbs3) + pN,
-          Q[0] * sI0 * Q[3] + Q[1] * sI1 * Q[4] + Q[2] * sI2 * Q[5] + cN * Jm23 * b[1],
-          Q[0] * sI0 * Q[6] + Q[1] * sI1 * Q[7] + Q[2] * sI2 * Q[8] + cN * Jm23 * b[2],
-          Q[3] * sI0 * Q[0] + Q[4] * sI1 * Q[1] + Q[5] * sI2 * Q[2] + cN * Jm23 * b[3],
-          Q[3] * sI0 * Q[3] + Q[4] * sI1 * Q[4] + Q[5] * sI2 * Q[5] + cN * (Jm23 * b[4] - trbs3) + pN,
-          Q[3] * sI0 * Q[6] + Q[4] * sI1 * Q[7] + Q[5] * sI2 * Q[8] + cN * Jm23 * b[5],
-          Q[6] * sI0 * Q[0] + Q[7] * sI1 * Q[1] + Q[8] * sI2 * Q[2] + cN * Jm23 * b[6],
-          Q[6] * sI0 * Q[3] + Q[7] * sI1 * Q[4] + Q[8] * sI2 * Q[5] + cN * Jm23 * b[7],
-          Q[6] * sI0 * Q[6] + Q[7] * sI1 * Q[7] + Q[8] * sI2 * Q[8] + cN * (Jm23 * b[8] - trbs3) + pN)
+    sI = q_diag_qt3(Q, sI0, sI1, sI2)
+    sg = (sI[0] + cN * (Jm23 * b[0] - trbs3) + pN, sI[1] + cN * Jm23 * b[1], sI[2] + cN * Jm23 * b[2],
+          sI[3] + cN * Jm23 * b[3], sI[4] + cN * (Jm23 * b[4] - trbs3) + pN, sI[5] + cN * Jm23 * b[5],
+          sI[6] + cN * Jm23 * b[6], sI[7] + cN * Jm23 * b[7], sI[8] + cN * (Jm23 * b[8] - trbs3) + pN)
     _store9(w, W_SIG, i, sg)
     w[W_PRESS * BLOCK + i] = -(sg[0] + sg[4] + sg[8]) * THIRD
     e0 = w[W_E * BLOCK + i]; e1 = w[(W_E + 1) * BLOCK + i]; e2 = w[(W_E + 2) * BLOCK + i]
     d0 = vexp(w[W_ET * BLOCK + i] - e0)
     d1 = vexp(w[(W_ET + 1) * BLOCK + i] - e1)
     d2 = vexp(w[(W_ET + 2) * BLOCK + i] - e2)
-    E = (Q[0] * d0 * Q[0] + Q[1] * d1 * Q[1] + Q[2] * d2 * Q[2],
-         Q[0] * d0 * Q[3] + Q[1] * d1 * Q[4] + Q[2] * d2 * Q[5],
-         Q[0] * d0 * Q[6] + Q[1] * d1 * Q[7] + Q[2] * d2 * Q[8],
-         Q[3] * d0 * Q[0] + Q[4] * d1 * Q[1] + Q[5] * d2 * Q[2],
-         Q[3] * d0 * Q[3] + Q[4] * d1 * Q[4] + Q[5] * d2 * Q[5],
-         Q[3] * d0 * Q[6] + Q[4] * d1 * Q[7] + Q[5] * d2 * Q[8],
-         Q[6] * d0 * Q[0] + Q[7] * d1 * Q[1] + Q[8] * d2 * Q[2],
-         Q[6] * d0 * Q[3] + Q[7] * d1 * Q[4] + Q[8] * d2 * Q[5],
-         Q[6] * d0 * Q[6] + Q[7] * d1 * Q[7] + Q[8] * d2 * Q[8])
+    E = q_diag_qt3(Q, d0, d1, d2)
     F = _load9(w, W_F, i)
     Fi, _ = inv3(F)
     Fpn = mul3(_load9(w, W_FP, i), mul3(Fi, mul3(E, F)))

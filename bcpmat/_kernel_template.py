@@ -51,7 +51,7 @@ from bcpmat._kernel_layout import (  # noqa: F401  (names used by the generated 
     S_FP, S_EPSP, S_GDOT, S_WP, S_THINIT, S_CHAIN_N, S_CHAIN_I, S_PRESS, N_SBASE, SQ23, THIRD)
 from bcpmat._kernel_block import update_blocks
 from bcpmat.langevin import inv_langevin_deriv_near, inv_langevin_scalar
-from bcpmat.tensor3 import det3, inv3, load3, mul3, mul3_nt, sym_eig3, sym_eigvals3
+from bcpmat.tensor3 import bordered_solve3, det3, inv3, load3, mul3, mul3_nt, q_diag_qt3, sym_eig3, sym_eigvals3
 
 # >>> HOOKS (replaced by bcpmat.codegen)
 HAS_ANY_HOOKS = False
@@ -405,22 +405,15 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     dd0 = (g0 - cfac * g0) * sc; dd1 = (g1 - cfac * g1) * sc; dd2 = (g2 - cfac * g2) * sc
                     dS_dx = S * (dfe / fe * SQ23 * ddg + dft / ft * cth * tau * ddg + dlnH)
                     kk = (-S - x * dS_dx) * sc
-                    c0 = n0 * ddg; c1 = n1 * ddg; c2 = n2 * ddg
-                    u0 = Ai[0] * ra0 + Ai[1] * ra1 + Ai[2] * ra2
-                    u1 = Ai[3] * ra0 + Ai[4] * ra1 + Ai[5] * ra2
-                    u2 = Ai[6] * ra0 + Ai[7] * ra1 + Ai[8] * ra2
-                    v0 = Ai[0] * c0 + Ai[1] * c1 + Ai[2] * c2
-                    v1 = Ai[3] * c0 + Ai[4] * c1 + Ai[5] * c2
-                    v2 = Ai[6] * c0 + Ai[7] * c1 + Ai[8] * c2
-                    schur = kk - (dd0 * v0 + dd1 * v1 + dd2 * v2)
+                    du0, du1, du2, dx, schur = bordered_solve3(Ai, ra0, ra1, ra2, n0 * ddg, n1 * ddg, n2 * ddg,
+                                                               dd0, dd1, dd2, kk, r4)
                     if not (abs(schur) > 0.0):
                         if loose:
                             break
                         return th_n, 0.0, 4, iters + it
-                    dx = (r4 - (dd0 * u0 + dd1 * u1 + dd2 * u2)) / schur
-                    e0 += u0 - v0 * dx
-                    e1 += u1 - v1 * dx
-                    e2 += u2 - v2 * dx
+                    e0 += du0
+                    e1 += du1
+                    e2 += du2
                     xn = x + dx
                     x_old = x
                     x = xn if xn > 0.0 else 0.5 * x
@@ -454,15 +447,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     # ---------------- plastic deformation update ----------------
     # Fp_{n+1} = Fp_n F^-1 exp(dt Dp) F with exp(dt Dp) = Q diag(exp(e_tr - e)) Q^T
     d0 = math.exp(et0 - e0); d1 = math.exp(et1 - e1); d2 = math.exp(et2 - e2)
-    E = (Q[0] * d0 * Q[0] + Q[1] * d1 * Q[1] + Q[2] * d2 * Q[2],
-         Q[0] * d0 * Q[3] + Q[1] * d1 * Q[4] + Q[2] * d2 * Q[5],
-         Q[0] * d0 * Q[6] + Q[1] * d1 * Q[7] + Q[2] * d2 * Q[8],
-         Q[3] * d0 * Q[0] + Q[4] * d1 * Q[1] + Q[5] * d2 * Q[2],
-         Q[3] * d0 * Q[3] + Q[4] * d1 * Q[4] + Q[5] * d2 * Q[5],
-         Q[3] * d0 * Q[6] + Q[4] * d1 * Q[7] + Q[5] * d2 * Q[8],
-         Q[6] * d0 * Q[0] + Q[7] * d1 * Q[1] + Q[8] * d2 * Q[2],
-         Q[6] * d0 * Q[3] + Q[7] * d1 * Q[4] + Q[8] * d2 * Q[5],
-         Q[6] * d0 * Q[6] + Q[7] * d1 * Q[7] + Q[8] * d2 * Q[8])
+    E = q_diag_qt3(Q, d0, d1, d2)
     Fi, _ = inv3(F1)
     Fpn = mul3(Fp, mul3(Fi, mul3(E, F1)))
     # det Fpn = 1 up to round-off (isochoric flow): (1 + dl)^(-1/3) by its series, else pow

@@ -12,7 +12,7 @@ import numpy as np
 
 from bcpmat.vmath import vacos, vsincos_third, vsqrt
 
-__all__ = ["det3", "inv3", "mul3", "mul3_nt", "sym_eig3", "sym_eigvals3", "load3", "sym_eig3_array"]
+__all__ = ["det3", "inv3", "mul3", "mul3_nt", "bordered_solve3", "q_diag_qt3", "sym_eig3", "sym_eigvals3", "load3", "sym_eig3_array"]
 
 _OPTS = dict(cache=True, error_model="numpy", inline="always")
 SQRT3 = math.sqrt(3.0)
@@ -55,6 +55,37 @@ def mul3_nt(a, b):
     return (a[0] * b[0] + a[1] * b[1] + a[2] * b[2], a[0] * b[3] + a[1] * b[4] + a[2] * b[5], a[0] * b[6] + a[1] * b[7] + a[2] * b[8],
             a[3] * b[0] + a[4] * b[1] + a[5] * b[2], a[3] * b[3] + a[4] * b[4] + a[5] * b[5], a[3] * b[6] + a[4] * b[7] + a[5] * b[8],
             a[6] * b[0] + a[7] * b[1] + a[8] * b[2], a[6] * b[3] + a[7] * b[4] + a[8] * b[5], a[6] * b[6] + a[7] * b[7] + a[8] * b[8])
+
+
+@nb.njit(**_OPTS)
+def q_diag_qt3(Q, d0, d1, d2):
+    """``Q diag(d0, d1, d2) Q^T`` for a 9-tuple Q (an isotropic tensor function from its
+    eigenvalues, e.g. exp(dt Dp) or a stress from its principal values)."""
+    return (Q[0] * d0 * Q[0] + Q[1] * d1 * Q[1] + Q[2] * d2 * Q[2],
+            Q[0] * d0 * Q[3] + Q[1] * d1 * Q[4] + Q[2] * d2 * Q[5],
+            Q[0] * d0 * Q[6] + Q[1] * d1 * Q[7] + Q[2] * d2 * Q[8],
+            Q[3] * d0 * Q[0] + Q[4] * d1 * Q[1] + Q[5] * d2 * Q[2],
+            Q[3] * d0 * Q[3] + Q[4] * d1 * Q[4] + Q[5] * d2 * Q[5],
+            Q[3] * d0 * Q[6] + Q[4] * d1 * Q[7] + Q[5] * d2 * Q[8],
+            Q[6] * d0 * Q[0] + Q[7] * d1 * Q[1] + Q[8] * d2 * Q[2],
+            Q[6] * d0 * Q[3] + Q[7] * d1 * Q[4] + Q[8] * d2 * Q[5],
+            Q[6] * d0 * Q[6] + Q[7] * d1 * Q[7] + Q[8] * d2 * Q[8])
+
+
+@nb.njit(**_OPTS)
+def bordered_solve3(Ai, r0, r1, r2, c0, c1, c2, d0, d1, d2, k, r4):
+    """Solve the bordered 4x4 system ``[[A, c], [d^T, k]] [u; dx] = [r; r4]`` given ``A^-1`` (9-tuple)
+    by the Schur complement ``s = k - d^T A^-1 c``: ``dx = (r4 - d^T A^-1 r) / s``,
+    ``u = A^-1 r - A^-1 c dx``.  Returns (u0, u1, u2, dx, s); the caller checks ``s != 0``."""
+    a0 = Ai[0] * r0 + Ai[1] * r1 + Ai[2] * r2
+    a1 = Ai[3] * r0 + Ai[4] * r1 + Ai[5] * r2
+    a2 = Ai[6] * r0 + Ai[7] * r1 + Ai[8] * r2
+    v0 = Ai[0] * c0 + Ai[1] * c1 + Ai[2] * c2
+    v1 = Ai[3] * c0 + Ai[4] * c1 + Ai[5] * c2
+    v2 = Ai[6] * c0 + Ai[7] * c1 + Ai[8] * c2
+    s = k - (d0 * v0 + d1 * v1 + d2 * v2)
+    dx = (r4 - (d0 * a0 + d1 * a1 + d2 * a2)) / s
+    return a0 - v0 * dx, a1 - v1 * dx, a2 - v2 * dx, dx, s
 
 
 @nb.njit(**_OPTS)
