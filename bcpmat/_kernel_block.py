@@ -451,7 +451,12 @@ def _load_inputs(w, i, k, F1, theta, st):
 
 @nb.njit(**_OPTS)
 def _store_outputs(w, i, k, st, sig, so, th_out, diss_out, status_out):
-    """Write lane i's results to point k (status 0), or status -1 (left to the point kernel)."""
+    """Write lane i's results to point k with status 0; a point left to the point kernel gets only
+    status -1 (its outputs are not touched, so the point kernel may be called with outputs that are
+    its inputs, and a point it rejects keeps what the caller had there, as before)."""
+    if not (w[W_OK * BLOCK + i] > 0.0):
+        status_out[k] = -1
+        return
     for a in range(3):
         for c in range(3):
             sig[k, a, c] = w[(W_SIG + 3 * a + c) * BLOCK + i]
@@ -467,7 +472,7 @@ def _store_outputs(w, i, k, st, sig, so, th_out, diss_out, status_out):
     so[k, S_PRESS] = w[W_PRESS * BLOCK + i]
     th_out[k] = w[W_TH * BLOCK + i]
     diss_out[k] = diss
-    status_out[k] = 0 if w[W_OK * BLOCK + i] > 0.0 else -1
+    status_out[k] = 0
 
 
 # compiled without reference counting: NRT increments/decrements around the inlined phase functions
@@ -513,8 +518,9 @@ def update_blocks(F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out,
     """Block stress update of the base model for the first ``BLOCK * (N // BLOCK)`` points.
 
     Same arguments as ``update_points`` (without ``F_n``, which the base model does not use).
-    Writes every output of those points; ``status_out`` is 0 where the result is final and -1
-    where the point kernel must redo the point (see the module doc).  Returns the number of points
+    Writes every output of the points it finishes (``status_out`` 0); the others get only
+    ``status_out`` -1 and are left untouched for the point kernel (see the module doc), so outputs
+    may be the inputs (``state_out is state``, ``theta_out is theta``).  Returns the number of points
     handled (the rest, fewer than ``BLOCK``, are left to the caller).  ``state`` must have exactly
     ``N_SBASE`` columns (base model) and ``dt`` must be positive and finite (checked by the caller).
     Compiled with floating-point contraction (fused multiply-add).

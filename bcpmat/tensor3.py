@@ -108,8 +108,9 @@ def _trig_roots(a, vectorisable):
     pp = vsqrt(p2)
     detb = (b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) + a02 * (a01 * a12 - b11 * a02))
     r = detb / (2.0 * pp * pp * pp)
-    r = r if r > -1.0 else -1.0
-    r = r if r < 1.0 else 1.0
+    # clamp to [-1, 1] (round-off); a NaN (pp^3 overflow) stays NaN
+    r = -1.0 if r < -1.0 else r
+    r = 1.0 if r > 1.0 else r
     # cos(phi + 2 pi/3) = -(cos phi + sqrt(3) sin phi) / 2: sin and cos of one argument, phi in
     # [0, pi/3] (libm fuses them into one sincos)
     if vectorisable:

@@ -159,3 +159,26 @@ def test_kernels_use_the_hashed_block_module(mat):
     name = mat._mod.update_blocks.py_func.__module__
     assert name == _BLOCK_MOD.__name__ and name.startswith("bcpmat_block_")
     assert mat._mod.update_blocks is _BLOCK_MOD.update_blocks
+
+
+def test_outputs_may_be_the_inputs(mat):
+    """In-place update (state_out is state, theta_out is theta) with points the block kernel leaves
+    to the point kernel among them gives the same result as separate outputs: the block kernel
+    does not touch the rows it leaves."""
+    rng = np.random.default_rng(21)
+    n = 3 * BLOCK + 1
+    Fn, F1, dt, th, st = _random_paths(mat, n, rng, False, 1e4, True)
+    F1 = F1.copy()
+    F1[[4, 40]] = np.eye(3)
+    st = st.copy(); st[[4, 40]] = mat.init_state(2)          # zero deviatoric stress: point kernel
+    th = th.copy()
+    sig = np.zeros((n, 3, 3)); so = np.zeros_like(st); to = np.zeros(n); do = np.zeros(n)
+    status = np.zeros(n, dtype=np.int64)
+    mat.kernel(Fn, F1, dt, th, st, mat.vector, True, sig, so, to, do, status)
+    st2 = st.copy(); th2 = th.copy(); sig2 = np.zeros((n, 3, 3)); do2 = np.zeros(n)
+    status2 = np.zeros(n, dtype=np.int64)
+    mat.kernel(Fn, F1, dt, th2, st2, mat.vector, True, sig2, st2, th2, do2, status2)
+    assert np.all(status == 0) and np.all(status2 == 0)
+    np.testing.assert_array_equal(st2, so)
+    np.testing.assert_array_equal(th2, to)
+    np.testing.assert_array_equal(sig2, sig)
