@@ -182,3 +182,24 @@ def test_outputs_may_be_the_inputs(mat):
     np.testing.assert_array_equal(st2, so)
     np.testing.assert_array_equal(th2, to)
     np.testing.assert_array_equal(sig2, sig)
+
+
+OTHER_MATERIALS = {
+    # stiff glassy network with a low locking stretch, weak rate sensitivity, strong thermal softening
+    "stiff, lambda_L 1.9, m 2": dict(mu_I=2.5e9, lambda_L_I=1.9, kappa_I=5e9, lambda_L_N=1.7, tau_hat=60e6,
+                                     m=2.0, q=-1.2, f1=0.4, e1=0.05),
+    # soft rubbery network, high locking stretch, strongly rate sensitive (large m), hardening f_eps
+    "soft, lambda_L 9, m 14": dict(mu_I=8e7, lambda_L_I=9.0, kappa_I=1e9, mu_N=2e6, lambda_L_N=12.0,
+                                   tau_hat=3e6, m=14.0, f1=1.5, f2=3.0, q=-0.3, gdot0=1e3),
+}
+
+
+@pytest.mark.parametrize("name", list(OTHER_MATERIALS))
+def test_block_matches_point_kernel_other_materials(table2, name):
+    """The block kernel is not tuned to Table 2: other parameter sets (stiff/soft, low/high locking
+    stretch, m from 2 to 14) agree with the point kernel and are finished by the block kernel."""
+    m = bcpmat.Material(table2.replace(name=name, **OTHER_MATERIALS[name]))
+    rng = np.random.default_rng(len(name))
+    for rate in (1e2, 1e5):
+        fallback = _compare(m, *_random_paths(m, 4 * BLOCK, rng, False, rate, True, n_inc=40), True)
+        assert fallback <= 0.02
