@@ -80,10 +80,12 @@ def test_friction_heat_split_equally():
     assert heat == pytest.approx(0.5 * sim.friction_work, rel=1e-9)
 
 
-def test_same_kernel_as_bcpmat_drivers():
-    """The adapter's parallel point loop gives bit-identical results to bcpmat.Material.update."""
+@pytest.mark.parametrize("n", [7, 1100])
+def test_same_kernel_as_bcpmat_drivers(n):
+    """The adapter's parallel loop gives bit-identical results to bcpmat.Material.update: 7 points
+    (point kernel only) and 1100 (chunks of 512, a multiple of the block kernel's 32, so every
+    point takes the same path as in one serial call)."""
     mat = BCPMaterial()
-    n = 7
     rng = np.random.default_rng(3)
     F0 = np.zeros((n, 5))
     F0[:, [0, 3, 4]] = 1.0
