@@ -6,13 +6,15 @@ instruction.  This module runs the *same* integration (same equations, same retu
 final tolerances) for ``BLOCK`` points at once: every phase is a loop over the points of a block,
 written without calls to the C math library (``bcpmat.vmath``) and without point-dependent control
 flow, so that LLVM vectorises it (4 points per instruction with AVX2, 8 with AVX-512).  Per-point
-values that live across phases are rows of one small work array (``W_*`` below, ~20 kB: in L1).
+values that live across phases are rows of one flat work array (``W_*`` below, 26 kB: in L1);
+the phase functions are inlined by LLVM (``forceinline``), which compiles far faster than numba's
+IR-level inlining.  This file is used through a hashed copy (``bcpmat.codegen.block_module``).
 
 Fixed iteration counts replace the point kernel's convergence loops:
 
 * the inverse Langevin function: two Newton steps from the previous evaluation (network I) or three
-  from Kröger's approximant (trial of network I, network N), each accepted only if its last step was below
-  1e-8 relative (the point kernel's test);
+  from Kröger's approximant (trial of network I, network N), each accepted only if its last step
+  was below 1e-8 relative (the point kernel's test);
 * stage A (scalar Newton on the flow rate along the trial direction): ``N_STAGE_A`` evaluations;
 * stage B (4x4 Newton on elastic strain and flow rate): at most ``N_STAGE_B`` evaluations of which
   the first reuses stage A's last; a point counts as converged only if the point kernel's stage-B
@@ -21,12 +23,12 @@ Fixed iteration counts replace the point kernel's convergence loops:
   block-level branch).
 
 A point that does not pass every check (not converged in the fixed counts, invalid input,
-locking stretch, zero deviatoric trial stress, a subnormal-range value ...) gets status -1: the
-caller (``update_points`` of the generated kernel) re-runs it with the point kernel, which then
-gives the final result or the proper error status.  The block kernel therefore never decides a
-failure, it only takes the common case fast.  It is used for the base model with the exact inverse
-Langevin function; materials with effects (hooks) or a Langevin approximant use the point kernel
-throughout.  Agreement with the point kernel: ``tests/bcpmat/test_block_kernel.py``.
+locking stretch, zero deviatoric trial stress, a subnormal-range value ...) gets status -1 and its
+outputs are not touched: the caller (``update_points`` of the generated kernel) re-runs it with
+the point kernel, which then gives the final result or the proper error status.  The block
+kernel therefore never decides a failure, it only takes the common case fast.  It is used for the
+base model with the exact inverse Langevin function; materials with effects (hooks) or a Langevin
+approximant use the point kernel throughout.  Agreement with the point kernel: ``tests/bcpmat/test_block_kernel.py``.
 """
 import math
 
