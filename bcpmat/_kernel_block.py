@@ -30,15 +30,15 @@ kernel therefore never decides a failure, it only takes the common case fast.  I
 base model with the exact inverse Langevin function; materials with effects (hooks) or a Langevin
 approximant use the point kernel throughout.  Agreement with the point kernel: ``tests/bcpmat/test_block_kernel.py``.
 """
-import math
-
 import numba as nb
 import numpy as np
 
 from bcpmat._kernel_layout import (
-    N_SBASE, P_BETA, P_CP, P_DIL0_I, P_E1, P_E2, P_F1, P_F2, P_FTMIN, P_GD0, P_IL0_I, P_IL0_N,
-    P_K_I, P_K_N, P_LL_I, P_LL_N, P_M, P_MU_I, P_MU_N, P_Q, P_RHO, P_TAU, P_TH0, S_CHAIN_I,
-    S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP, SQ23, THIRD)
+    P_BETA, P_CP, P_DIL0_I, P_GD0, P_IL0_I, P_IL0_N, P_K_I, P_K_N, P_LL_I, P_LL_N, P_M, P_MU_I,
+    P_MU_N, P_RHO, P_TAU, S_CHAIN_I, S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP, SQ23,
+    THIRD)
+from bcpmat._kernel_common import eight_chain_dev, f_eps, f_theta
+from bcpmat.langevin import kroger, langevin_derivative_series, langevin_series, newton_terms_exp
 from bcpmat.tensor3 import bordered_solve3, det3, inv3, mul3, mul3_nt, q_diag_qt3, sym_eig3, sym_eigvals3
 from bcpmat.vmath import prefer_wide_vectors, vexp, vlog, vpow, vsqrt
 
@@ -95,28 +95,13 @@ N_W = 103
 
 
 @nb.njit(**_OPTS)
-def _kroger(x):
-    """Kröger's approximant of L^-1 (start of the exact inverse, as in ``bcpmat.langevin``)."""
-    x2 = x * x
-    num = 3.0 - 1.00651 * x2 - 0.962251 * x2 * x2 + 1.47353 * x2 * x2 * x2 - 0.48953 * x2 * x2 * x2 * x2
-    return x * num / ((1.0 - x) * (1.0 + 1.01524 * x))
-
-
-@nb.njit(**_OPTS)
 def _il_newton(y, x):
-    """One Newton step on L(y) = x (the point kernel's formulas: exponential form, series of L for
-    y < 0.1).  Returns (new y, step, 1/L'(y))."""
-    ex = vexp(-2.0 * y)
-    iom = 1.0 / (1.0 - ex)
-    iy = 1.0 / y
-    f_e = (1.0 + ex) * iom - iy - x
-    d_e = iy * iy - 4.0 * ex * iom * iom
-    y2 = y * y
-    f_s = y * (1.0 / 3.0 + y2 * (-1.0 / 45.0 + y2 * (2.0 / 945.0 + y2 * (-1.0 / 4725.0 + y2 * (2.0 / 93555.0))))) - x
-    d_s = 1.0 / 3.0 + y2 * (-1.0 / 15.0 + y2 * (2.0 / 189.0 + y2 * (-1.0 / 675.0 + y2 * (2.0 / 10395.0))))
+    """One Newton step on L(y) = x (``bcpmat.langevin``'s exponential form, its series of L for
+    y < 0.1; both computed, one selected).  Returns (new y, step, 1/L'(y))."""
+    f_e, d_e = newton_terms_exp(y, x, vexp(-2.0 * y))
     small = y < 0.1
-    f = f_s if small else f_e
-    idd = 1.0 / (d_s if small else d_e)
+    f = langevin_series(y) - x if small else f_e
+    idd = 1.0 / (langevin_derivative_series(y) if small else d_e)
     dy = f * idd
     return y - dy, dy, idd
 
@@ -125,7 +110,7 @@ def _il_newton(y, x):
 def _inv_langevin_cold(x):
     """Exact L^-1(x) for 1e-3 <= x < 1 from Kröger's approximant, three Newton steps; returns
     (y, dy/dx, ok) with ok when the last step was below 1e-8 relative."""
-    y = _kroger(x)
+    y = kroger(x, x)
     y, _, _ = _il_newton(y, x)
     y, _, _ = _il_newton(y, x)
     y, dy, idd = _il_newton(y, x)
@@ -134,7 +119,7 @@ def _inv_langevin_cold(x):
 
 @nb.njit(**_OPTS)
 def _dev_stress_I(e0, e1, e2, A, lam_L, x_ref, y_ref, dy_ref, three):
-    """Network I principal deviatoric stress and its tangent (eq. 5), as
+    """Network I principal deviatoric stress and its tangent (eq. 5, ``bcpmat._kernel_common``), as
     ``bcpmat._kernel_template._dev_stress_I``; L^-1 by two Newton steps from the linear extrapolation
     of (x_ref, y_ref, dy_ref) when x is close to x_ref (the point kernel's criterion), else from
     Kröger's approximant (``three``: one more step, for the trial evaluation, which usually starts
@@ -144,45 +129,14 @@ def _dev_stress_I(e0, e1, e2, A, lam_L, x_ref, y_ref, dy_ref, three):
     lam = vsqrt(lam2)
     x = lam / lam_L
     warm = x >= 0.01 and abs(x - x_ref) <= 0.02 * x_ref * (1.0 - x_ref) and y_ref > 0.1
-    y = y_ref + dy_ref * (x - x_ref) if warm else _kroger(x)
+    y = y_ref + dy_ref * (x - x_ref) if warm else kroger(x, x)
     y, _, _ = _il_newton(y, x)
     if three:
         y, _, _ = _il_newton(y, x)
     y, dy_last, dy = _il_newton(y, x)
     ok = x < 1.0 and abs(dy_last) <= 1e-8 * y and x >= 1e-3
-    ilam = 1.0 / lam
-    C = A * y * ilam
-    dC = A * ilam * ilam * (dy * x - y)
-    q0 = b0 - lam2; q1 = b1 - lam2; q2 = b2 - lam2
-    s0 = C * q0; s1 = C * q1; s2 = C * q2
-    k = dC * ilam * THIRD
-    t = C * (2.0 * THIRD)
-    c0 = k * b0; c1 = k * b1; c2 = k * b2
-    t0 = t * b0; t1 = t * b1; t2 = t * b2
-    d = (c0 * q0 - t0 + 2.0 * C * b0, c1 * q0 - t1, c2 * q0 - t2,
-         c0 * q1 - t0, c1 * q1 - t1 + 2.0 * C * b1, c2 * q1 - t2,
-         c0 * q2 - t0, c1 * q2 - t1, c2 * q2 - t2 + 2.0 * C * b2)
-    return vsqrt(s0 * s0 + s1 * s1 + s2 * s2), x, s0, s1, s2, d, y, dy, ok
-
-
-@nb.njit(**_OPTS)
-def _f_eps(p, eps):
-    """Yield evolution factor f_eps (eq. 7) and d f_eps / d eps_p (as the point kernel's)."""
-    f1 = p[P_F1]; e1 = p[P_E1]; f2 = p[P_F2]; e2 = p[P_E2]
-    x1 = vexp(-eps / e1)
-    x2 = vexp(-eps / e2)
-    f = 0.5 * (f1 + (1.0 - f1) * x1 + f2 + (1.0 - f2) * x2)
-    df = -0.5 * ((1.0 - f1) / e1 * x1 + (1.0 - f2) / e2 * x2)
-    return f, df
-
-
-@nb.njit(**_OPTS)
-def _f_theta(p, theta):
-    """Temperature factor f_theta (eq. 9) floored at f_theta_min, and its derivative."""
-    th0 = p[P_TH0]
-    f = 1.0 + p[P_Q] * (theta - th0) / th0
-    low = f < p[P_FTMIN]
-    return (p[P_FTMIN] if low else f), (0.0 if low else p[P_Q] / th0)
+    tau, s, d = eight_chain_dev(A, b0, b1, b2, lam2, lam, x, y, dy)
+    return tau, x, s[0], s[1], s[2], d, y, dy, ok
 
 
 @nb.njit(**_OPTS)
@@ -244,8 +198,8 @@ def _trial(w, i, p, dt, adiabatic):
     x_hi = vpow(dg_max / (dt * gd0), 1.0 / m)
     gdp = w[W_GDP * BLOCK + i]
     eps_n = w[W_EPSN * BLOCK + i]
-    fe, _ = _f_eps(p, eps_n)
-    ft, _ = _f_theta(p, th_n)
+    fe, _ = f_eps(p, eps_n, True)
+    ft, _ = f_theta(p, th_n)
     # start: the smaller of the previous rate and the explicit (trial) rate tau_tr / S_n.  Flow only
     # lowers tau, so x_tr is near the answer when the step is nearly elastic (unloading, where the
     # previous rate is far too high) and above it under loading (where the previous rate is close)
@@ -297,7 +251,7 @@ def _eval(w, i, p, e0, e1, e2):
 
 
 @nb.njit(**_OPTS)
-def _stage_a(w, i, p, dt, it, last):
+def _stage_a(w, i, p, dt, last):
     """One safeguarded scalar Newton iteration on x along the trial direction (stage A of the point
     kernel, eqs. 6-9, 11); the last one evaluates without updating x."""
     m = p[P_M]; gd0 = p[P_GD0]
@@ -323,8 +277,8 @@ def _stage_a(w, i, p, dt, it, last):
     cth = w[W_CTH * BLOCK + i]
     th = w[W_THN * BLOCK + i] + cth * tau * dgam
     dth = cth * (dtau * dgam + tau * ddg)
-    fe, dfe = _f_eps(p, w[W_EPSN * BLOCK + i] + SQ23 * dgam)
-    ft, dft = _f_theta(p, th)
+    fe, dfe = f_eps(p, w[W_EPSN * BLOCK + i] + SQ23 * dgam, True)
+    ft, dft = f_theta(p, th)
     S = p[P_TAU] * fe * ft
     dS = S * (dfe / fe * SQ23 * ddg + dft / ft * dth)
     r = tau - S * x
@@ -365,8 +319,8 @@ def _stage_b(w, i, p, dt, it):
     cth = w[W_CTH * BLOCK + i]
     th = w[W_THN * BLOCK + i] + cth * tau * dgam
     w[W_TH * BLOCK + i] = th
-    fe, dfe = _f_eps(p, w[W_EPSN * BLOCK + i] + SQ23 * dgam)
-    ft, dft = _f_theta(p, th)
+    fe, dfe = f_eps(p, w[W_EPSN * BLOCK + i] + SQ23 * dgam, True)
+    ft, dft = f_theta(p, th)
     S = p[P_TAU] * fe * ft
     sc = 1.0 / p[P_MU_I]
     et0 = w[W_ET * BLOCK + i]; et1 = w[(W_ET + 1) * BLOCK + i]; et2 = w[(W_ET + 2) * BLOCK + i]
@@ -493,11 +447,11 @@ def _run_blocks(w, F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out
             _load_inputs(w, i, k0 + i, F1, theta, state)
         for i in range(BLOCK):
             _trial(w, i, pt, dt, adiabatic)
-        for it in range(N_STAGE_A - 1):
+        for _ in range(N_STAGE_A - 1):
             for i in range(BLOCK):
-                _stage_a(w, i, pt, dt, it, False)
+                _stage_a(w, i, pt, dt, False)
         for i in range(BLOCK):
-            _stage_a(w, i, pt, dt, N_STAGE_A - 1, True)
+            _stage_a(w, i, pt, dt, True)
         for i in range(BLOCK):
             _stage_b(w, i, pt, dt, 0)
         for it in range(1, N_STAGE_B):

@@ -45,11 +45,12 @@ import math
 import numba as nb
 import numpy as np
 
-from bcpmat._kernel_layout import (  # noqa: F401  (names used by the generated kernels)
-    P_MU_I, P_LL_I, P_K_I, P_MU_N, P_LL_N, P_K_N, P_TAU, P_M, P_F1, P_E1, P_F2, P_E2, P_Q,
-    P_TH0, P_FTMIN, P_RHO, P_CP, P_BETA, P_GD0, P_ILMETH, P_IL0_I, P_IL0_N, P_DIL0_I, N_PBASE,
-    S_FP, S_EPSP, S_GDOT, S_WP, S_THINIT, S_CHAIN_N, S_CHAIN_I, S_PRESS, N_SBASE, SQ23, THIRD)
+from bcpmat._kernel_layout import (  # noqa: F401  (the P_* names are read off kernel modules)
+    P_BETA, P_CP, P_DIL0_I, P_GD0, P_IL0_I, P_IL0_N, P_ILMETH, P_K_I, P_K_N, P_LL_I, P_LL_N, P_M,
+    P_MU_I, P_MU_N, P_RHO, P_TAU, S_CHAIN_I, S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP,
+    N_SBASE, SQ23, THIRD)
 from bcpmat._kernel_block import update_blocks
+from bcpmat._kernel_common import eight_chain_dev, f_eps, f_theta
 from bcpmat.langevin import inv_langevin_deriv_near, inv_langevin_scalar
 from bcpmat.tensor3 import bordered_solve3, det3, inv3, load3, mul3, mul3_nt, q_diag_qt3, sym_eig3, sym_eigvals3
 
@@ -88,35 +89,15 @@ def viscous_hooks(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _f_eps(p, eps):
-    """Yield evolution factor f_eps (eq. 7) and its derivative d f_eps / d eps_p."""
-    f1 = p[P_F1]; e1 = p[P_E1]; f2 = p[P_F2]; e2 = p[P_E2]
-    x1 = math.exp(-eps / e1)
-    x2 = math.exp(-eps / e2)
-    f = 0.5 * (f1 + (1.0 - f1) * x1 + f2 + (1.0 - f2) * x2)
-    df = -0.5 * ((1.0 - f1) / e1 * x1 + (1.0 - f2) / e2 * x2)
-    return f, df
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _f_theta(p, theta):
-    """Temperature factor f_theta (eq. 9), floored at f_theta_min; returns (f, df/dtheta)."""
-    th0 = p[P_TH0]
-    f = 1.0 + p[P_Q] * (theta - th0) / th0
-    if f < p[P_FTMIN]:
-        return p[P_FTMIN], 0.0
-    return f, p[P_Q] / th0
-
-
-@nb.njit(cache=True, inline="always", error_model="numpy")
 def _dev_stress_I(e0, e1, e2, A, lam_L, il_meth, x_ref, y_ref, dy_ref):
     """Principal deviatoric Cauchy stress of network I from deviatoric elastic log strains (eq. 5).
 
     ``b*_i = exp(2 e_i)``, ``lam = sqrt(tr b*/3)``, ``s_i = A L^-1(lam/lam_L)/lam (b*_i - lam^2)`` with
-    ``A = mu_I / (J_e L^-1(1/lam_L))``.  Returns (tau = ||s||, lam/lam_L, (s0, s1, s2), ds/de as a
-    9-tuple ds_i/de_j, y = L^-1(lam/lam_L), dy/dx); tau < 0 flags the locking stretch.  The exact
-    inverse Langevin is warm-started from ``(x_ref, y_ref, dy_ref)``, a nearby known point (the
-    previous evaluation), see ``bcpmat.langevin.inv_langevin_deriv_near``.
+    ``A = mu_I / (J_e L^-1(1/lam_L))`` (``bcpmat._kernel_common.eight_chain_dev``).  Returns
+    (tau = ||s||, lam/lam_L, (s0, s1, s2), ds/de as a 9-tuple ds_i/de_j, y = L^-1(lam/lam_L), dy/dx);
+    tau < 0 flags the locking stretch.  The exact inverse Langevin is warm-started from
+    ``(x_ref, y_ref, dy_ref)``, a nearby known point (the previous evaluation), see
+    ``bcpmat.langevin.inv_langevin_deriv_near``.
     """
     b0 = math.exp(2.0 * e0); b1 = math.exp(2.0 * e1); b2 = math.exp(2.0 * e2)
     lam2 = (b0 + b1 + b2) * THIRD
@@ -125,19 +106,8 @@ def _dev_stress_I(e0, e1, e2, A, lam_L, il_meth, x_ref, y_ref, dy_ref):
     if not (x < 1.0):
         return -1.0, x, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 0.0, 0.0
     y, dy = inv_langevin_deriv_near(x, il_meth, x_ref, y_ref, dy_ref)
-    ilam = 1.0 / lam
-    C = A * y * ilam
-    dC = A * ilam * ilam * (dy * x - y)       # = A (dy / (lam_L lam) - y / lam^2)
-    q0 = b0 - lam2; q1 = b1 - lam2; q2 = b2 - lam2
-    s0 = C * q0; s1 = C * q1; s2 = C * q2
-    k = dC * ilam * THIRD
-    t = C * (2.0 * THIRD)
-    c0 = k * b0; c1 = k * b1; c2 = k * b2          # d(C)/de_j * (.) factors
-    t0 = t * b0; t1 = t * b1; t2 = t * b2
-    d = (c0 * q0 - t0 + 2.0 * C * b0, c1 * q0 - t1, c2 * q0 - t2,
-         c0 * q1 - t0, c1 * q1 - t1 + 2.0 * C * b1, c2 * q1 - t2,
-         c0 * q2 - t0, c1 * q2 - t1, c2 * q2 - t2 + 2.0 * C * b2)
-    return math.sqrt(s0 * s0 + s1 * s1 + s2 * s2), x, (s0, s1, s2), d, y, dy
+    tau, s, d = eight_chain_dev(A, b0, b1, b2, lam2, lam, x, y, dy)
+    return tau, x, s, d, y, dy
 
 
 # no allocation in _step: compiled without reference counting (array arguments are borrowed)
@@ -253,8 +223,8 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
             x = (gdot_prev / gd0) ** (1.0 / m)
             xm1_start = (gdot_prev / gd0) / x
         else:
-            fe, _ = _f_eps(p, eps_pn)
-            ft, _ = _f_theta(p, th)
+            fe, _ = f_eps(p, eps_pn, False)
+            ft, _ = f_theta(p, th)
             x = tau_tr / (tau_hat * fe * ft)
             xm1_start = x ** (m - 1.0) if x > 0.0 else 0.0
         if not (x < x_hi):
@@ -297,8 +267,8 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                 eps = eps_pn + SQ23 * dgam
                 th = th_n + cth * tau * dgam + th_h
                 dth = cth * (dtau * dgam + tau * ddg)
-                fe, dfe = _f_eps(p, eps)
-                ft, dft = _f_theta(p, th)
+                fe, dfe = f_eps(p, eps, False)
+                ft, dft = f_theta(p, th)
                 H = 1.0
                 dlnH = 0.0
                 if HAS_FLOW_HOOKS:
@@ -373,8 +343,8 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     g2 = n0 * d[2] + n1 * d[5] + n2 * d[8]
                     eps = eps_pn + SQ23 * dgam
                     th = th_n + cth * tau * dgam + th_h
-                    fe, dfe = _f_eps(p, eps)
-                    ft, dft = _f_theta(p, th)
+                    fe, dfe = f_eps(p, eps, False)
+                    ft, dft = f_theta(p, th)
                     H = 1.0
                     dlnH = 0.0
                     if HAS_FLOW_HOOKS:

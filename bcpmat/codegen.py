@@ -31,9 +31,9 @@ _BEGIN = "# >>> HOOKS (replaced by bcpmat.codegen)"
 _END = "# <<< HOOKS"
 _LOADED: dict[str, object] = {}
 _MEMO: dict[tuple, object] = {}  # in-process: effect list -> module, skips re-hashing
-_DEPENDENCIES = ("langevin.py", "tensor3.py", "vmath.py", "_kernel_layout.py", "_kernel_block.py",
-                 "effects_builtin.py", "effects_viscous.py")
-_BLOCK_DEPENDENCIES = ("tensor3.py", "vmath.py", "_kernel_layout.py")
+_DEPENDENCIES = ("langevin.py", "tensor3.py", "vmath.py", "_kernel_layout.py", "_kernel_common.py",
+                 "_kernel_block.py", "effects_builtin.py", "effects_viscous.py")
+_BLOCK_DEPENDENCIES = ("langevin.py", "tensor3.py", "vmath.py", "_kernel_layout.py", "_kernel_common.py")
 _HOOK_ARGS = "theta, eps_p, pressure, gdot, d_eff, theta_init"
 
 
@@ -101,7 +101,8 @@ def block_module():
     """Import (generating if needed) the block (SIMD) kernel of the base model.
 
     ``bcpmat/_kernel_block.py`` is copied to the cache folder under a name carrying the hash of its
-    source and of the helpers it inlines (``tensor3``, ``vmath``, ``_kernel_layout``).  numba keys
+    source and of the helpers it inlines (``langevin``, ``tensor3``, ``vmath``, ``_kernel_layout``,
+    ``_kernel_common``).  numba keys
     its cache on the file of each function only, so a cached block kernel compiled against older
     helpers would otherwise be reused; the hashed copy makes that impossible.
     """

@@ -40,10 +40,48 @@ __all__ = [
     "inv_langevin_deriv",
     "inv_langevin_deriv_near",
     "inv_langevin_derivative_scalar",
+    "kroger",
+    "langevin_series",
+    "langevin_derivative_series",
+    "newton_terms_exp",
 ]
 
 #: approximant names -> integer code used inside compiled kernels
 METHODS = {"exact": 0, "cohen": 1, "jedynak": 2, "bergstrom": 3, "kroger": 4}
+
+
+_INLINE = dict(cache=True, error_model="numpy", inline="always")
+
+
+@nb.njit(**_INLINE)
+def langevin_series(y):
+    """L(y) by its series y/3 - y^3/45 + 2y^5/945 - y^7/4725 + 2y^9/93555 (|y| < 0.1)."""
+    y2 = y * y
+    return y * (1.0 / 3.0 + y2 * (-1.0 / 45.0 + y2 * (2.0 / 945.0 + y2 * (-1.0 / 4725.0 + y2 * (2.0 / 93555.0)))))
+
+
+@nb.njit(**_INLINE)
+def langevin_derivative_series(y):
+    """dL/dy by its series 1/3 - y^2/15 + 2y^4/189 - y^6/675 + 2y^8/10395 (|y| < 0.1)."""
+    y2 = y * y
+    return 1.0 / 3.0 + y2 * (-1.0 / 15.0 + y2 * (2.0 / 189.0 + y2 * (-1.0 / 675.0 + y2 * (2.0 / 10395.0))))
+
+
+@nb.njit(**_INLINE)
+def newton_terms_exp(y, x, ex):
+    """Residual ``L(y) - x`` and slope ``L'(y)`` of the Newton step on L(y) = x, written with one
+    exponential ``ex = exp(-2y)`` (the caller supplies it: libm's or ``bcpmat.vmath``'s); y > 0."""
+    iom = 1.0 / (1.0 - ex)
+    iy = 1.0 / y
+    return (1.0 + ex) * iom - iy - x, iy * iy - 4.0 * ex * iom * iom
+
+
+@nb.njit(**_INLINE)
+def kroger(x, ax):
+    """Kröger's (2015) approximant of L^-1(x), ``ax = |x|`` (also the exact method's start)."""
+    x2 = x * x
+    num = 3.0 - 1.00651 * x2 - 0.962251 * x2 * x2 + 1.47353 * x2 * x2 * x2 - 0.48953 * x2 * x2 * x2 * x2
+    return x * num / ((1.0 - ax) * (1.0 + 1.01524 * ax))
 
 
 @nb.njit(cache=True, fastmath=False)
@@ -51,9 +89,7 @@ def langevin_scalar(y):
     """Langevin function ``L(y) = coth(y) - 1/y`` (series near 0 to avoid cancellation)."""
     ay = abs(y)
     if ay < 0.1:
-        y2 = y * y
-        # y/3 - y^3/45 + 2y^5/945 - y^7/4725 + 2 y^9/93555
-        return y * (1.0 / 3.0 + y2 * (-1.0 / 45.0 + y2 * (2.0 / 945.0 + y2 * (-1.0 / 4725.0 + y2 * (2.0 / 93555.0)))))
+        return langevin_series(y)
     if ay > 20.0:
         return math.copysign(1.0, y) - 1.0 / y
     return 1.0 / math.tanh(y) - 1.0 / y
@@ -64,9 +100,7 @@ def langevin_derivative_scalar(y):
     """dL/dy = 1/y^2 - 1/sinh(y)^2 (series near 0)."""
     ay = abs(y)
     if ay < 0.1:
-        y2 = y * y
-        # 1/3 - y^2/15 + 2y^4/189 - y^6/675 + 2y^8/10395
-        return 1.0 / 3.0 + y2 * (-1.0 / 15.0 + y2 * (2.0 / 189.0 + y2 * (-1.0 / 675.0 + y2 * (2.0 / 10395.0))))
+        return langevin_derivative_series(y)
     if ay > 20.0:
         return 1.0 / (y * y)
     s = math.sinh(y)
@@ -81,9 +115,7 @@ def _approx(x, method):
     if method == 2:  # Jedynak 2015
         return x * (3.0 - 2.6 * ax + 0.7 * x * x) / ((1.0 - ax) * (1.0 + 0.1 * ax))
     if method == 4:  # Kroger 2015
-        x2 = x * x
-        num = 3.0 - 1.00651 * x2 - 0.962251 * x2 * x2 + 1.47353 * x2 * x2 * x2 - 0.48953 * x2 * x2 * x2 * x2
-        return x * num / ((1.0 - ax) * (1.0 + 1.01524 * ax))
+        return kroger(x, ax)
     # Bergstrom piecewise (also the start value of the exact method)
     if ax < 0.84136:
         return 1.31446 * math.tan(1.58986 * x) + 0.91209 * x
@@ -115,10 +147,7 @@ def inv_langevin_deriv(x, method):
             f = langevin_scalar(y) - ax
             d = langevin_derivative_scalar(y)
         else:
-            ex = math.exp(-2.0 * y)
-            om = 1.0 - ex
-            f = (1.0 + ex) / om - 1.0 / y - ax
-            d = 1.0 / (y * y) - 4.0 * ex / (om * om)
+            f, d = newton_terms_exp(y, ax, math.exp(-2.0 * y))
         y -= f / d
     return math.copysign(y, x), 1.0 / d
 
@@ -142,11 +171,8 @@ def inv_langevin_deriv_near(x, method, x_ref, y_ref, dy_ref):
     for _ in range(4):
         if not (y > 0.1):
             break
-        ex = math.exp(-2.0 * y)
-        iom = 1.0 / (1.0 - ex)
-        iy = 1.0 / y
-        f = (1.0 + ex) * iom - iy - ax
-        idd = 1.0 / (iy * iy - 4.0 * ex * iom * iom)
+        f, d = newton_terms_exp(y, ax, math.exp(-2.0 * y))
+        idd = 1.0 / d
         dy = f * idd
         y -= dy
         if abs(dy) <= 1e-8 * y:

@@ -124,46 +124,27 @@ def main():
             acc += tau + d[4]
         return acc
 
-    @nb.njit
-    def t_exp(F1):
-        acc = 0.0
-        for i in range(F1.shape[0]):
-            acc += math.exp(F1[i, 0, 1])
-        return acc
-
-    @nb.njit
-    def t_log(F1):
-        acc = 0.0
-        for i in range(F1.shape[0]):
-            acc += math.log(F1[i, 0, 0])
-        return acc
-
-    @nb.njit
-    def t_pow(F1, m):
-        acc = 0.0
-        for i in range(F1.shape[0]):
-            acc += F1[i, 0, 0] ** m
-        return acc
-
-    # vmath against libm in loops that write an array (an accumulating sum would not vectorise)
+    # libm and bcpmat.vmath in the same loop, writing an array (an accumulating sum would not
+    # vectorise): libm's calls run one value at a time, vmath's vectorise
     xs = np.ascontiguousarray(F1[:, 0, 0])
     ys = np.ascontiguousarray(F1[:, 0, 1])
     out = np.empty(n)
+    m1 = p[mod.P_M] - 1.0
 
     @nb.njit(error_model="numpy")
-    def t_vexp(x, out):
+    def t_map(f, x, a, out):
         for i in range(x.size):
-            out[i] = vexp(x[i])
+            out[i] = f(x[i], a)
 
-    @nb.njit(error_model="numpy")
-    def t_vlog(x, out):
-        for i in range(x.size):
-            out[i] = vlog(x[i])
-
-    @nb.njit(error_model="numpy")
-    def t_vpow(x, m, out):
-        for i in range(x.size):
-            out[i] = vpow(x[i], m)
+    inl = nb.njit(forceinline=True, error_model="numpy")   # inlined into t_map by LLVM
+    funcs = {
+        "exp (libm)": inl(lambda x, a: math.exp(x)),
+        "log (libm)": inl(lambda x, a: math.log(x)),
+        "pow (libm)": inl(lambda x, a: x ** a),
+        "vexp (bcpmat.vmath, vectorised loop)": inl(lambda x, a: vexp(x)),
+        "vlog (bcpmat.vmath, vectorised loop)": inl(lambda x, a: vlog(x)),
+        "vpow (bcpmat.vmath, vectorised loop)": inl(lambda x, a: vpow(x, a)),
+    }
 
     base = _best(lambda: t_load(F1), n)
     parts = [
@@ -171,13 +152,10 @@ def main():
         ("sym_eigvals3 (Fp Fp^T, for eps_p)", _best(lambda: t_eigvals(F1), n) - base),
         ("exact inverse Langevin, network N", _best(lambda: t_langevin_n(F1, p[mod.P_LL_N]), n) - base),
         ("network I deviatoric stress + warm-started L^-1", _best(lambda: t_dev_stress(st, A, lam_L, p[mod.P_IL0_I], p[mod.P_DIL0_I]), n)),
-        ("exp (libm)", _best(lambda: t_exp(F1), n)),
-        ("log (libm)", _best(lambda: t_log(F1), n)),
-        ("pow (libm)", _best(lambda: t_pow(F1, p[mod.P_M] - 1.0), n)),
-        ("vexp (bcpmat.vmath, vectorised loop)", _best(lambda: t_vexp(ys, out), n)),
-        ("vlog (bcpmat.vmath, vectorised loop)", _best(lambda: t_vlog(xs, out), n)),
-        ("vpow (bcpmat.vmath, vectorised loop)", _best(lambda: t_vpow(xs, p[mod.P_M] - 1.0, out), n)),
     ]
+    for name, f in funcs.items():
+        x = ys if "exp" in name else xs
+        parts.append((name, _best(lambda: t_map(f, x, m1, out), n)))
     print("building blocks (throughput, ns per call):")
     for name, t in parts:
         print(f"  {name:<50s} {t:6.1f}")
