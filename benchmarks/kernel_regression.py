@@ -14,7 +14,7 @@ Records, with the current kernel, the outputs (sigma, state, theta, dissipation,
 
 Usage::
 
-    python benchmarks/kernel_regression.py                # record  -> /tmp/kernel_reference.npz
+    python benchmarks/kernel_regression.py                # record  -> benchmarks/results/kernel_reference.npz
     python benchmarks/kernel_regression.py --check        # recompute, print max relative differences
     python benchmarks/kernel_regression.py --check --ref other.npz
 
@@ -38,7 +38,8 @@ N_POINTS = 2000
 N_INC = 30
 N_SUB = 300          # points used for the Kroger and effects variants
 GROUP = 50           # points sharing one dt sequence (the kernel takes one dt per call)
-DEFAULT_REF = "/tmp/kernel_reference.npz"
+from pathlib import Path
+DEFAULT_REF = str(Path(__file__).resolve().parent / "results" / "kernel_reference.npz")
 
 
 # ----------------------------------------------------------------------------- inputs
@@ -174,6 +175,22 @@ def compute():
     return cases
 
 
+#: increments of the random paths kept in the committed reference (errors propagate along a path,
+#: so the first, early, middle and last increments catch a change; all 30 would take 21 MB)
+STORED_INCREMENTS = (0, 4, 14, N_INC - 1)
+
+
+def stored(cases):
+    """The part of the results kept in the reference file."""
+    out = {}
+    for c, d in cases.items():
+        if c.startswith("paths_"):
+            out[c] = {q: v[:, list(STORED_INCREMENTS)] for q, v in d.items()}
+        else:
+            out[c] = d
+    return out
+
+
 def flatten(cases):
     return {f"{c}/{q}": v for c, d in cases.items() for q, v in d.items()}
 
@@ -239,7 +256,7 @@ def main(argv=None):
     ap.add_argument("--ref", default=DEFAULT_REF)
     ap.add_argument("--tol", type=float, default=1e-9)
     a = ap.parse_args(argv)
-    cases = compute()
+    cases = stored(compute())
     if not a.check:
         np.savez_compressed(a.ref, **flatten(cases))
         print(f"reference written to {a.ref}")
