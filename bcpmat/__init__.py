@@ -6,9 +6,10 @@ from bcpmat import presets
 from bcpmat.effects import Effect, EffectParameter, load_effects_file, register_effect
 from bcpmat.material import Material, MaterialPointError, MaterialUpdate
 from bcpmat.params import MaterialParameters, ParameterError
+from bcpmat.errors import BcpError
 
 __all__ = [
-    "Effect", "EffectParameter", "Material", "MaterialParameters", "MaterialPointError",
+    "BcpError", "Effect", "EffectParameter", "Material", "MaterialParameters", "MaterialPointError",
     "MaterialUpdate", "ParameterError", "load_effects_file", "presets", "register_effect",
 ]
 __version__ = "0.1.0"

@@ -21,6 +21,7 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from bcpmat.errors import BcpError
 from bcpmat.material import STATUS_MESSAGES, Material
 
 __all__ = [
@@ -42,7 +43,7 @@ _STATUS[8] = "Newton on the free (stress-controlled) components did not converge
 MODES = ("compression", "tension")
 
 
-class DriverError(RuntimeError):
+class DriverError(BcpError, RuntimeError):
     """A driver increment failed; the message names the step, the time and the values."""
 
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from bcpmat import codegen
 from bcpmat.effects import get_effect
+from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters
 
 __all__ = ["Material", "MaterialUpdate", "MaterialPointError", "STATUS_MESSAGES", "STATE_NAMES"]
@@ -31,7 +32,7 @@ STATE_NAMES = tuple([f"Fp_{i}{j}" for i in range(1, 4) for j in range(1, 4)]
                     + ["eps_p", "gdot_p", "w_p", "theta_init", "chain_ratio_N", "chain_ratio_I", "pressure"])
 
 
-class MaterialPointError(RuntimeError):
+class MaterialPointError(BcpError, RuntimeError):
     """A material point could not be updated; the message names the point, status and values."""
 
     def __init__(self, message: str, index: int = -1, status: int = 0):

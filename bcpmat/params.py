@@ -23,6 +23,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from bcpmat.errors import BcpError
+
 __all__ = [
     "ParameterSpec",
     "BASE_PARAMETERS",
@@ -33,7 +35,7 @@ __all__ = [
 FORMAT = "bcpmat-parameters/1"
 
 
-class ParameterError(ValueError):
+class ParameterError(BcpError, ValueError):
     """A parameter value is missing, unknown or non-physical (the message names it)."""
 
 

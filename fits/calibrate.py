@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 import bcpmat
+from bcpmat.errors import BcpError
 from bcpmat.params import BASE_PARAMETERS, MaterialParameters
 from fits.objective import curve_residual, nmad, rmse, set_score
 from fits.simulate import SimulationError, simulate_curve
@@ -37,7 +38,7 @@ _SPECS = {s.name: s for s in BASE_PARAMETERS}
 FAIL_RESIDUAL = 10.0
 
 
-class CalibrationError(ValueError):
+class CalibrationError(BcpError, ValueError):
     """Bad calibration set-up (the message names the parameter or curve)."""
 
 

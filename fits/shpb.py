@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bcpmat.errors import BcpError
+
 __all__ = [
     "ShpbError",
     "BarProperties",
@@ -58,7 +60,7 @@ __all__ = [
 ]
 
 
-class ShpbError(ValueError):
+class ShpbError(BcpError, ValueError):
     """A Hopkinson-bar record that cannot be reduced (the message says why and where)."""
 
 

@@ -19,6 +19,7 @@ import numpy as np
 
 from bcpmat import Material, drivers
 from bcpmat.drivers import DriverError
+from bcpmat.errors import BcpError
 from bcpmat.material import MaterialPointError
 
 __all__ = ["CurveSimulation", "simulate_curve", "thermal_of", "SimulationError"]
@@ -27,7 +28,7 @@ __all__ = ["CurveSimulation", "simulate_curve", "thermal_of", "SimulationError"]
 N_STEPS = 400
 
 
-class SimulationError(RuntimeError):
+class SimulationError(BcpError, RuntimeError):
     """The model could not be run on a curve's path (the message names the curve)."""
 
 

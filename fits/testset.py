@@ -37,6 +37,8 @@ from typing import Iterator, Sequence
 import numpy as np
 import pandas as pd
 
+from bcpmat.errors import BcpError
+
 __all__ = [
     "TestSetError",
     "EngineeringConversionWarning",
@@ -77,7 +79,7 @@ DEFAULT_THERMAL_DIFFUSIVITY_M2_PER_S = 1e-7
 _MPA = 1e6
 
 
-class TestSetError(ValueError):
+class TestSetError(BcpError, ValueError):
     """A bad test-set file. The message names the file, the spreadsheet row and the column.
 
     Attributes ``file``, ``row`` (spreadsheet row: header = 1, first data line = 2; ``None``

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bcpmat.errors import BcpError
+
 __all__ = ["save_checkpoint", "load_checkpoint", "restore_checkpoint", "resume",
            "CheckpointError"]
 
@@ -23,7 +25,7 @@ _SNAP = ("x", "v", "eps_p", "temperature_K", "mises_Pa", "pressure_Pa", "strain_
          "sigma_Pa")
 
 
-class CheckpointError(ValueError):
+class CheckpointError(BcpError, ValueError):
     """The checkpoint does not match the model or is unreadable."""
 
 

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from bcpmat.errors import BcpError
+
 from .element import svk_stress as _svk
 
 __all__ = [
@@ -41,7 +43,7 @@ __all__ = [
 ]
 
 
-class MaterialPointFailure(RuntimeError):
+class MaterialPointFailure(BcpError, RuntimeError):
     """A material update failed; the message names the point and the values; ``index`` is the
     failing point within the update call (-1 when unknown)."""
 

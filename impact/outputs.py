@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bcpmat.jsonable import to_jsonable
+
 __all__ = [
     "write_history_csv",
     "write_summary_json",
@@ -41,23 +43,9 @@ def write_history_csv(sim, path) -> Path:
     return path
 
 
-def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (np.floating, float)):
-        return None if not np.isfinite(obj) else float(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    return obj
-
-
 def write_summary_json(summary: dict, path) -> Path:
     path = Path(path)
-    path.write_text(json.dumps(_jsonable(summary), indent=2, sort_keys=False))
+    path.write_text(json.dumps(to_jsonable(summary), indent=2, sort_keys=False))
     return path
 
 

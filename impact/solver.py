@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from bcpmat.errors import BcpError
+
 from .contact import ContactPair, contact_kernel, contact_radius, tributary_areas
 from .element import (STATUS_INVERTED, compute_F, element_forces, element_forces_serial,
                       gather_forces, gather_forces_serial, hourglass_vectors, node_incidence,
@@ -41,7 +43,7 @@ __all__ = [
 ]
 
 
-class SimulationError(RuntimeError):
+class SimulationError(BcpError, RuntimeError):
     """A run cannot continue; the message names the time and the element or node."""
 
 

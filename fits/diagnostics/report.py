@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bcpmat.jsonable import to_jsonable
+
 __all__ = ["write_outputs", "markdown"]
 
 
@@ -14,20 +16,6 @@ def _f(x, fmt=".3g"):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "-"
     return format(x, fmt)
-
-
-def _clean(o):
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, (list, tuple)):
-        return [_clean(v) for v in o]
-    if isinstance(o, (np.floating, float)):
-        return float(o) if math.isfinite(o) else None
-    if isinstance(o, (np.integer,)):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
 
 
 def markdown(d: dict, figures: list[str]) -> str:
@@ -138,7 +126,7 @@ def write_outputs(diag, out, figures: bool = True) -> Path:
             figs = ["atlas_curves.png", "atlas_features.png", "atlas_heatmap.png", "ranking.png", "waterfall.png"]
     except Exception as exc:  # noqa: BLE001 - the JSON is written regardless
         d.setdefault("notes", []).append(f"figures failed: {exc}")
-    d = _clean(d)
+    d = to_jsonable(d)
     (out / "diagnosis.json").write_text(json.dumps(d, indent=2) + "\n")
     (out / "report.md").write_text(markdown(d, figs))
     return out

@@ -1,0 +1,18 @@
+"""The toolkit's error hierarchy.
+
+Every error that ``bcpmat``, ``fits`` or ``impact`` raises for bad input or for a computation that
+cannot go on derives from :class:`BcpError`.  Its message is meant for the user: it names the file,
+row, column, parameter, element, step, time and value concerned.  The ``bcp`` command turns any
+``BcpError`` into one line on stderr and a non-zero exit code (``--debug`` shows the traceback).
+
+Each concrete error also derives from the built-in exception a Python user would expect
+(``ValueError`` for bad input, ``RuntimeError`` for a failed computation), so
+``except ValueError`` keeps working.
+"""
+from __future__ import annotations
+
+__all__ = ["BcpError"]
+
+
+class BcpError(Exception):
+    """Base class of every error the toolkit raises (bad input or a failed computation)."""
