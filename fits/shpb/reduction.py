@@ -726,7 +726,7 @@ class ShpbResult:
         mean true strain rate where ``point_weight == 1``, temperature from the sheet)."""
         import pandas as pd
 
-        from .testset import Curve
+        from ..testset import Curve
 
         cols = self.curve_columns(stride)
         w = cols["point_weight"] >= 1.0
@@ -910,7 +910,7 @@ def append_to_testset(result: ShpbResult, folder, test_id: str, *, stride: int =
                       source: str = "", replace: bool = False) -> Path:
     """Write the reduced curve into test-set ``folder`` (creating or appending ``tests.csv``);
     returns the curve-file path.  See :meth:`ShpbResult.to_curve`."""
-    from .testset import add_curve
+    from ..testset import add_curve
 
     curve = result.to_curve(test_id, stride=stride, source=source)
     return add_curve(folder, curve, replace=replace)
