@@ -43,6 +43,8 @@ of a slender rectangle, and never above the element's true limit (tests/impact).
 """
 from __future__ import annotations
 
+import types
+
 import numpy as np
 from numba import njit, prange
 
@@ -50,7 +52,6 @@ __all__ = [
     "reference_geometry",
     "hourglass_vectors",
     "compute_F",
-    "internal_forces",
     "element_forces",
     "element_forces_serial",
     "gather_forces",
@@ -132,6 +133,30 @@ def hourglass_vectors(X, conn, B0):
     return g
 
 
+@njit(cache=True, inline="always")
+def _centroid_radius(x, conn, e):
+    """Current centroid radius r_c = (r_0 + r_1 + r_2 + r_3) / 4 of element ``e`` (m)."""
+    return 0.25 * (x[conn[e, 0], 0] + x[conn[e, 1], 0] + x[conn[e, 2], 0] + x[conn[e, 3], 0])
+
+
+@njit(cache=True, inline="always")
+def _centroid_F(x, conn, e, B0, R0c, rc):
+    """Compact deformation gradient ``(F_rr, F_rz, F_zr, F_zz, F_tt)`` at the centroid of element
+    ``e``: ``F_ij = sum_I x_iI B0_jI`` and the hoop stretch ``F_tt = r_c / R_c`` (``rc`` from
+    :func:`_centroid_radius`).  The one copy used by :func:`compute_F` and the element kernel."""
+    frr = 0.0
+    frz = 0.0
+    fzr = 0.0
+    fzz = 0.0
+    for i in range(4):
+        n = conn[e, i]
+        frr += x[n, 0] * B0[e, 0, i]
+        frz += x[n, 0] * B0[e, 1, i]
+        fzr += x[n, 1] * B0[e, 0, i]
+        fzz += x[n, 1] * B0[e, 1, i]
+    return frr, frz, fzr, fzz, rc / R0c[e]
+
+
 @njit(cache=True)
 def compute_F(x, conn, elems, B0, R0c, F_out):
     """Deformation gradient (compact F5) at the centroid of the listed elements.
@@ -142,21 +167,7 @@ def compute_F(x, conn, elems, B0, R0c, F_out):
     bad = -1
     for k in range(elems.shape[0]):
         e = elems[k]
-        frr = 0.0
-        frz = 0.0
-        fzr = 0.0
-        fzz = 0.0
-        rc = 0.0
-        for i in range(4):
-            n = conn[e, i]
-            xr = x[n, 0]
-            xz = x[n, 1]
-            frr += xr * B0[e, 0, i]
-            frz += xr * B0[e, 1, i]
-            fzr += xz * B0[e, 0, i]
-            fzz += xz * B0[e, 1, i]
-            rc += 0.25 * xr
-        ftt = rc / R0c[e]
+        frr, frz, fzr, fzz, ftt = _centroid_F(x, conn, e, B0, R0c, _centroid_radius(x, conn, e))
         F_out[k, 0] = frr
         F_out[k, 1] = frz
         F_out[k, 2] = fzr
@@ -200,43 +211,35 @@ def svk_stress(frr, frz, fzr, fzz, ftt, lam, mu):
 
 
 @njit(cache=True, inline="always")
-def _element_forces(k, e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave_speed,
-                    lam_e, mu_e, elastic, lam, mu, sigma, bv_lin, bv_quad, fe, dt_elem, trD_out):
+def _element_forces(e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave_speed,
+                    lam_e, mu_e, elastic, sigma, bv_lin, bv_quad, fe, dt_elem, trD_out):
     """Forces of element ``e`` written to ``fe[e]`` (4 nodes x [stress r, z, hourglass r, z,
-    bulk viscosity r, z], N, + = on the node); ``sigma``, ``dt_elem`` and ``trD_out`` are
-    indexed by ``k``.  Returns the element status."""
+    bulk viscosity r, z], N, + = on the node), its stable step ``dt_elem[e]`` and tr D
+    ``trD_out[e]``; when ``elastic`` the SVK stress with (lam_e[e], mu_e[e]) is written to
+    ``sigma[e]``, otherwise ``sigma[e]`` is the material stress.  Returns the element status."""
     n0, n1, n2, n3 = conn[e, 0], conn[e, 1], conn[e, 2], conn[e, 3]
     a, br, bz = _centroid_gradients(x[n0, 0], x[n1, 0], x[n2, 0], x[n3, 0],
                                     x[n0, 1], x[n1, 1], x[n2, 1], x[n3, 1])
-    rc = 0.25 * (x[n0, 0] + x[n1, 0] + x[n2, 0] + x[n3, 0])
+    rc = _centroid_radius(x, conn, e)
     if a <= 0.0 or rc <= 0.0:
-        dt_elem[k] = 1e300
-        trD_out[k] = 0.0
+        dt_elem[e] = 1e300
+        trD_out[e] = 0.0
         for i in range(4):
             for j in range(6):
                 fe[e, i, j] = 0.0
         return STATUS_INVERTED
     if elastic:
-        frr = 0.0
-        frz = 0.0
-        fzr = 0.0
-        fzz = 0.0
-        for i in range(4):
-            n = conn[e, i]
-            frr += x[n, 0] * B0[e, 0, i]
-            frz += x[n, 0] * B0[e, 1, i]
-            fzr += x[n, 1] * B0[e, 0, i]
-            fzz += x[n, 1] * B0[e, 1, i]
-        srr, szz, srz, stt = svk_stress(frr, frz, fzr, fzz, rc / R0c[e], lam, mu)
-        sigma[k, 0] = srr
-        sigma[k, 1] = szz
-        sigma[k, 2] = srz
-        sigma[k, 3] = stt
+        frr, frz, fzr, fzz, ftt = _centroid_F(x, conn, e, B0, R0c, rc)
+        srr, szz, srz, stt = svk_stress(frr, frz, fzr, fzz, ftt, lam_e[e], mu_e[e])
+        sigma[e, 0] = srr
+        sigma[e, 1] = szz
+        sigma[e, 2] = srz
+        sigma[e, 3] = stt
     else:
-        srr = sigma[k, 0]
-        szz = sigma[k, 1]
-        srz = sigma[k, 2]
-        stt = sigma[k, 3]
+        srr = sigma[e, 0]
+        szz = sigma[e, 1]
+        srz = sigma[e, 2]
+        stt = sigma[e, 3]
     vol = TWO_PI * rc * a
     # volumetric strain rate and characteristic length
     trD = 0.0
@@ -269,8 +272,8 @@ def _element_forces(k, e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave
     lmax = max(lmax, 2.0 * hoopsq)
     g2 = gamma[e, 0] ** 2 + gamma[e, 1] ** 2 + gamma[e, 2] ** 2 + gamma[e, 3] ** 2
     w2 = (max(lam_e[e], 0.0) * (bb + hoopsq) + mu_e[e] * lmax + hg_k[e] * g2 / vol) / rho
-    dt_elem[k] = (np.sqrt(1.0 + xi * xi) - xi) / np.sqrt(w2)
-    trD_out[k] = trD
+    dt_elem[e] = (np.sqrt(1.0 + xi * xi) - xi) / np.sqrt(w2)
+    trD_out[e] = trD
     # hourglass
     qr = 0.0
     qz = 0.0
@@ -300,60 +303,12 @@ def _element_forces(k, e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave
     return STATUS_OK
 
 
-@njit(cache=True)
-def internal_forces(x, v, conn, elems, B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave_speed,
-                    lam_e, mu_e, elastic, lam, mu, sigma, bv_lin, bv_quad, f_stress, f_hg, f_bv,
-                    dt_elem, trD_out):
-    """Nodal forces of the listed elements at the current configuration (accumulated, + = on the
-    node), element stable time steps and volumetric strain rates (serial reference version of
-    :func:`element_forces` + :func:`gather_forces`).
-
-    Parameters
-    ----------
-    x, v : (nn, 2) current positions (m) and velocities (m/s, at the half step)
-    conn : (ne, 4) connectivity;  elems : (k,) element indices of this block
-    B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave_speed : per-element reference data (all ne)
-    lam_e, mu_e : per-element small-strain Lame constants (Pa) for the stable time step
-    elastic : bool, when True compute SVK stress with (lam, mu) and write it to ``sigma``;
-        otherwise ``sigma[k]`` (compact s4, Pa) is the material stress of element ``elems[k]``
-    bv_lin, bv_quad : bulk-viscosity coefficients b1, b2 (-)
-    f_stress, f_hg, f_bv : (nn, 2) accumulated nodal forces (N) from stress, hourglass and bulk
-        viscosity
-    dt_elem, trD_out : (k,) stable time step (s) and tr D (1/s) per listed element
-
-    Returns
-    -------
-    (status, k) : status STATUS_OK, STATUS_INVERTED or STATUS_NONFINITE and the position k of the
-        offending element in ``elems``.
-    """
-    status = STATUS_OK
-    where = -1
-    fe = np.zeros((conn.shape[0], 4, 6))
-    for k in range(elems.shape[0]):
-        e = elems[k]
-        st = _element_forces(k, e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0,
-                             wave_speed, lam_e, mu_e, elastic, lam, mu, sigma, bv_lin, bv_quad,
-                             fe, dt_elem, trD_out)
-        if st != STATUS_OK and status == STATUS_OK:
-            status = st
-            where = k
-        for i in range(4):
-            n = conn[e, i]
-            f_stress[n, 0] += fe[e, i, 0]
-            f_stress[n, 1] += fe[e, i, 1]
-            f_hg[n, 0] += fe[e, i, 2]
-            f_hg[n, 1] += fe[e, i, 3]
-            f_bv[n, 0] += fe[e, i, 4]
-            f_bv[n, 1] += fe[e, i, 5]
-    return status, where
-
-
 def _element_forces_all(x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0, wave_speed, lam_e,
                         mu_e, elastic, sigma, bv_lin, bv_quad, fe, dt_elem, trD, status):
     for e in prange(conn.shape[0]):
-        status[e] = _element_forces(e, e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0,
-                                    wave_speed, lam_e, mu_e, elastic[e], lam_e[e], mu_e[e],
-                                    sigma, bv_lin, bv_quad, fe, dt_elem, trD)
+        status[e] = _element_forces(e, x, v, conn, B0, R0c, gamma, hg_k, hg_c, rho0, V0,
+                                    wave_speed, lam_e, mu_e, elastic[e], sigma, bv_lin, bv_quad,
+                                    fe, dt_elem, trD)
 
 
 def _gather(ptr, idx, fe, f):
@@ -381,10 +336,23 @@ def _gather(ptr, idx, fe, f):
 #: per-element ``elastic`` flags (SVK stress computed with (lam_e, mu_e) and written to
 #: ``sigma``; otherwise ``sigma`` holds the material stress).  No write conflicts: forces go to
 #: ``fe`` (ne, 4, 6) and :func:`gather_forces` sums them per node (CSR node -> element*4+i).
-element_forces = njit(cache=True, parallel=True)(_element_forces_all)
-element_forces_serial = njit(cache=True)(_element_forces_all)
-gather_forces = njit(cache=True, parallel=True)(_gather)
-gather_forces_serial = njit(cache=True)(_gather)
+def _copy(func, suffix):
+    """The same Python function under another name.  numba's on-disk cache is keyed by the
+    function's qualified name and line, not by the ``parallel`` flag: two dispatchers of one
+    function share a cache entry, so whichever variant was compiled first was loaded for both
+    (the "parallel" kernels ran single-threaded).  Each variant gets its own name here."""
+    g = types.FunctionType(func.__code__, func.__globals__, func.__name__ + suffix,
+                           func.__defaults__, func.__closure__)
+    g.__qualname__ = func.__qualname__ + suffix
+    g.__module__ = func.__module__
+    g.__doc__ = func.__doc__
+    return g
+
+
+element_forces = njit(cache=True, parallel=True)(_copy(_element_forces_all, "_parallel"))
+element_forces_serial = njit(cache=True)(_copy(_element_forces_all, "_serial"))
+gather_forces = njit(cache=True, parallel=True)(_copy(_gather, "_parallel"))
+gather_forces_serial = njit(cache=True)(_copy(_gather, "_serial"))
 
 
 def node_incidence(conn: np.ndarray, n_nodes: int):

@@ -3,8 +3,8 @@ against the element's own eigenvalues (with the hoop term at the axis)."""
 import numpy as np
 import pytest
 
-from impact.element import (compute_F, hourglass_vectors, internal_forces, reference_geometry,
-                            svk_stress)
+from impact.element import (compute_F, element_forces_serial, gather_forces_serial,
+                            hourglass_vectors, node_incidence, reference_geometry, svk_stress)
 from impact.mesh import block_mesh
 
 E, NU, RHO = 200e9, 0.3, 7800.0
@@ -30,13 +30,19 @@ def forces(X, conn, x, v=None, alpha_s=0.05, alpha_v=0.0):
     hk = alpha_s * M * V0 * bb
     hc = alpha_v * RHO * C * V0 * np.sqrt(bb)
     v = np.zeros_like(x) if v is None else v
-    fs, fh, fb = (np.zeros_like(x) for _ in range(3))
     sig = np.zeros((ne, 4))
     dt = np.zeros(ne)
     trd = np.zeros(ne)
-    st, _ = internal_forces(x, v, conn, np.arange(ne), B0, R0c, g, hk, hc, np.full(ne, RHO), V0,
-                            np.full(ne, C), np.full(ne, LAM), np.full(ne, MU), True, LAM, MU, sig, 0.0, 0.0, fs, fh, fb, dt, trd)
-    assert st == 0
+    status = np.zeros(ne, np.int64)
+    fe = np.zeros((ne, 4, 6))
+    f = np.zeros((3, x.shape[0], 2))
+    # the solver's kernels: all elements elastic (SVK with LAM, MU), then the per-node gather
+    element_forces_serial(x, v, conn, B0, R0c, g, hk, hc, np.full(ne, RHO), V0, np.full(ne, C),
+                          np.full(ne, LAM), np.full(ne, MU), np.ones(ne, np.bool_), sig, 0.0,
+                          0.0, fe, dt, trd, status)
+    gather_forces_serial(*node_incidence(conn, x.shape[0]), fe, f)
+    assert not status.any()
+    fs, fh = f[0], f[1]
     return fs, fh, sig, dt, B0, R0c, g
 
 
@@ -120,3 +126,31 @@ def test_stable_time_step_bounds_element_eigenvalue(r0, shape):
     dt_exact = 2.0 / wmax
     assert dt[0] <= dt_exact * 1.0001          # never unstable, hoop term included
     assert dt[0] >= (0.95 if shape == "square" and r0 > 0 else 0.7) * dt_exact   # and tight
+
+
+def test_serial_and_parallel_kernels_agree_and_are_cached_apart():
+    """The threaded and single-threaded element kernels give bit-identical forces, and each has
+    its own numba cache entry (one function under two dispatchers shared one entry, so the
+    'parallel' kernel was whichever variant had been compiled first)."""
+    from impact import element as el
+    X, conn = distorted_patch()
+    x = X @ np.array([[1.01, 0.0], [0.02, 0.98]]).T
+    B0, A0, R0c, V0 = reference_geometry(X, conn)
+    g = hourglass_vectors(X, conn, B0)
+    ne = conn.shape[0]
+    ptr, idx = node_incidence(conn, X.shape[0])
+    out = []
+    for ef, gf in ((el.element_forces, el.gather_forces),
+                   (el.element_forces_serial, el.gather_forces_serial)):
+        sig, dt, trd, st = np.zeros((ne, 4)), np.zeros(ne), np.zeros(ne), np.zeros(ne, np.int64)
+        fe, f = np.zeros((ne, 4, 6)), np.zeros((3, X.shape[0], 2))
+        ef(x, 0.1 * x, conn, B0, R0c, g, np.full(ne, 1e3), np.full(ne, 1e-3), np.full(ne, RHO),
+           V0, np.full(ne, C), np.full(ne, LAM), np.full(ne, MU), np.ones(ne, np.bool_), sig,
+           0.06, 1.2, fe, dt, trd, st)
+        gf(ptr, idx, fe, f)
+        out.append((f, sig, dt, trd))
+    for a, b in zip(*out):
+        assert np.array_equal(a, b)
+    names = {k.py_func.__qualname__ for k in (el.element_forces, el.element_forces_serial,
+                                               el.gather_forces, el.gather_forces_serial)}
+    assert len(names) == 4
