@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import base64
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -258,11 +259,32 @@ def plot_strain_rate(sim, path, body="particle") -> Path:
 def write_outputs(sim, out_dir, summary: dict, body="particle", vtk=True, png=True) -> dict:
     """Write history.csv, summary.json, fields_*.png, temperature_above_Tg.png, histories.png,
     strain_rate.png and vtk/*.vtu + fields.pvd.
-    Returns a dict of the written paths."""
+
+    Returns a dict of the written paths.  Without an importable matplotlib the pictures are not
+    written: a ``UserWarning`` names them and the reason, which is also stored under
+    ``"png_skipped"`` in the returned dict and in summary.json (the caller's dict is unchanged).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    body_ok = body in [b.name for b in sim.bodies]
+    skipped = None
+    if png:
+        try:
+            import matplotlib  # noqa: F401, PLC0415
+        except ImportError as exc:
+            names = ((["fields_eps_p.png", "fields_temperature.png", "temperature_above_Tg.png"]
+                      if body_ok else []) + ["histories.png"]
+                     + (["strain_rate.png"] if f"{body}_mean_strain_rate_1_per_s" in sim.history
+                        else []))
+            skipped = f"matplotlib not importable: {exc}; not written: {', '.join(names)}"
+            warnings.warn(f"{out}: {skipped}", UserWarning, stacklevel=2)
+            png = False
     files = {"history": write_history_csv(sim, out / "history.csv"),
-             "summary": write_summary_json(summary, out / "summary.json")}
+             "summary": write_summary_json(summary if skipped is None
+                                           else {**summary, "png_skipped": skipped},
+                                           out / "summary.json")}
+    if skipped is not None:
+        files["png_skipped"] = skipped
     snaps = list(sim.snapshots)
     if not snaps or snaps[-1]["time_s"] < sim.t:
         snaps.append(sim.snapshot())
@@ -275,27 +297,22 @@ def write_outputs(sim, out_dir, summary: dict, body="particle", vtk=True, png=Tr
             entries.append((s["time_s"], f"vtk/{f.name}"))
         files["pvd"] = write_pvd(entries, out / "fields.pvd")
     if png:
-        try:
-            body_ok = body in [b.name for b in sim.bodies]
-            if body_ok:
-                pick = snaps if len(snaps) <= 7 else [snaps[int(i)] for i in
-                                                      np.linspace(0, len(snaps) - 1, 7)]
-                files["png_eps_p"] = plot_field_panels(sim, pick, "eps_p",
-                                                       out / "fields_eps_p.png", body=body)
-                files["png_temperature"] = plot_field_panels(
-                    sim, pick, "temperature_K", out / "fields_temperature.png", body=body)
-                # Fig. 19: ~100 ns after the first contact (or the last snapshot)
-                t_fig19 = (summary.get("contact_start_s") or 0.0) + 100e-9
-                s19 = min(snaps, key=lambda s: abs(s["time_s"] - t_fig19))
-                files["png_temperature_Tg"] = plot_field_panels(
-                    sim, [s19], "temperature_K", out / "temperature_above_Tg.png",
-                    body=body, grey_above=378.0, vmin=293.0,
-                    labels=[f"v_i = {summary.get('impact_velocity_m_per_s', 0):.0f} m/s, "
-                            f"t = {s19['time_s'] * 1e9:.0f} ns"])
-            files["png_histories"] = plot_histories(sim, out / "histories.png", body=body)
-            if f"{body}_mean_strain_rate_1_per_s" in sim.history:
-                files["png_strain_rate"] = plot_strain_rate(sim, out / "strain_rate.png",
-                                                            body=body)
-        except ImportError:  # matplotlib missing: everything else is still written
-            pass
+        if body_ok:
+            pick = snaps if len(snaps) <= 7 else [snaps[int(i)] for i in
+                                                  np.linspace(0, len(snaps) - 1, 7)]
+            files["png_eps_p"] = plot_field_panels(sim, pick, "eps_p",
+                                                   out / "fields_eps_p.png", body=body)
+            files["png_temperature"] = plot_field_panels(
+                sim, pick, "temperature_K", out / "fields_temperature.png", body=body)
+            # Fig. 19: ~100 ns after the first contact (or the last snapshot)
+            t_fig19 = (summary.get("contact_start_s") or 0.0) + 100e-9
+            s19 = min(snaps, key=lambda s: abs(s["time_s"] - t_fig19))
+            files["png_temperature_Tg"] = plot_field_panels(
+                sim, [s19], "temperature_K", out / "temperature_above_Tg.png",
+                body=body, grey_above=378.0, vmin=293.0,
+                labels=[f"v_i = {summary.get('impact_velocity_m_per_s', 0):.0f} m/s, "
+                        f"t = {s19['time_s'] * 1e9:.0f} ns"])
+        files["png_histories"] = plot_histories(sim, out / "histories.png", body=body)
+        if f"{body}_mean_strain_rate_1_per_s" in sim.history:
+            files["png_strain_rate"] = plot_strain_rate(sim, out / "strain_rate.png", body=body)
     return files

@@ -604,12 +604,19 @@ class Simulation:
         bar = None
         if progress:
             from tqdm import tqdm  # noqa: PLC0415
-            bar = tqdm(total=round(t_end * 1e9, 3), unit="ns", desc="impact",
-                       initial=round(self.t * 1e9, 3), bar_format="{l_bar}{bar}| {n:.1f}/"
-                       "{total:.1f} ns [{elapsed}<{remaining}] {postfix}")
+            total = round(t_end * 1e9, 3)
+            bar = tqdm(total=total, unit="ns", desc="impact",
+                       initial=min(round(self.t * 1e9, 3), total),
+                       bar_format="{l_bar}{bar}| {n:.1f}/{total:.1f} ns [{elapsed}<{remaining}] "
+                       "{postfix}")
+
+        def bar_to_now():
+            # the bar's position is set from the simulated time, never past its total (summed
+            # rounded increments overshot it: "TqdmWarning: clamping frac to range [0, 1]")
+            bar.n = min(round(self.t * 1e9, 3), bar.total)
+
         wall0 = _time.perf_counter()
         last_ckpt = wall0
-        last_bar = self.t
         steps0 = self.step_count
         try:
             while self.t < t_end * (1 - 1e-12):
@@ -626,9 +633,8 @@ class Simulation:
                         break
                     now = _time.perf_counter()
                     if bar is not None and self.step_count % (10 * self.history_every) == 0:
-                        bar.update(round((self.t - last_bar) * 1e9, 3))
-                        last_bar = self.t
-                        bar.set_postfix_str(f"dt={self.dt * 1e12:.2f} ps")
+                        bar_to_now()
+                        bar.set_postfix_str(f"dt={self.dt * 1e12:.2f} ps")  # refreshes
                     if checkpoint_path is not None and now - last_ckpt > checkpoint_every_s:
                         from .checkpoint import save_checkpoint  # noqa: PLC0415
                         save_checkpoint(self, checkpoint_path)
@@ -648,7 +654,7 @@ class Simulation:
             raise
         finally:
             if bar is not None:
-                bar.update(round((self.t - last_bar) * 1e9, 3))
+                bar_to_now()
                 bar.close()
         if self.history["time_s"][-1] != self.t:
             self._record_history()

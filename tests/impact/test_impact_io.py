@@ -154,3 +154,37 @@ def test_interrupted_run_leaves_a_checkpoint(tmp_path):
                 stop_when=interrupt)
     again = resume(tmp_path / "c.npz")
     assert again.t == pytest.approx(calls[-1]) and again.step_count == sim.step_count
+
+
+@pytest.mark.parametrize("t_end", [3e-9, 3.7e-9])
+def test_progress_bar_never_passes_its_total(t_end, capsys):
+    """The bar is moved to the simulated time, clamped to its total: the summed rounded
+    increments used to overshoot it ("TqdmWarning: clamping frac to range [0, 1]" at 3 ns)."""
+    import warnings
+    sim = particle_impact(300.0, divisions=12, material=STEEL, substrate_size=(30e-6, 30e-6),
+                          growth=1.3, history_every=1)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sim.run(t_end, progress=True)
+        sim.run(t_end, progress=True)            # nothing left to do: bar starts at its total
+    assert sim.t == pytest.approx(t_end)
+    assert f"{t_end * 1e9:.1f}/{t_end * 1e9:.1f} ns" in capsys.readouterr().err
+
+
+def test_missing_matplotlib_warns_and_records_skipped_pngs(tmp_path, monkeypatch):
+    """Without matplotlib the PNGs cannot be written: a UserWarning names them, the returned
+    dict and summary.json say so, and every other output is still written."""
+    import sys
+    sim = small_model()
+    sim.run(2e-9)
+    s = impact_summary(sim)
+    monkeypatch.setitem(sys.modules, "matplotlib", None)      # makes `import matplotlib` fail
+    with pytest.warns(UserWarning, match="matplotlib not importable.*fields_eps_p.png"):
+        files = write_outputs(sim, tmp_path, s)
+    assert files["png_skipped"].startswith("matplotlib not importable")
+    assert "histories.png" in files["png_skipped"]
+    assert not list(tmp_path.glob("*.png")) and not any(k.startswith("png_") and k != "png_skipped"
+                                                         for k in files)
+    assert json.loads(files["summary"].read_text())["png_skipped"] == files["png_skipped"]
+    assert "png_skipped" not in s
+    assert files["history"].exists() and files["pvd"].exists()
