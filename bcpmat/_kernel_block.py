@@ -35,8 +35,8 @@ import numpy as np
 
 from bcpmat._kernel_layout import (
     P_BETA, P_CP, P_DIL0_I, P_GD0, P_IL0_I, P_IL0_N, P_K_I, P_K_N, P_LL_I, P_LL_N, P_M, P_MU_I,
-    P_MU_N, P_RHO, P_TAU, S_CHAIN_I, S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP, SQ23,
-    THIRD)
+    P_MU_N, P_RHO, P_TAU, N_PBASE, S_CHAIN_I, S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP,
+    SQ23, ST_DEFERRED, ST_OK, THIRD)
 from bcpmat._kernel_common import eight_chain_dev, f_eps, f_theta
 from bcpmat.langevin import kroger, langevin_derivative_series, langevin_series, newton_terms_exp
 from bcpmat.tensor3 import bordered_solve3, det3, inv3, mul3, mul3_nt, q_diag_qt3, sym_eig3, sym_eigvals3
@@ -411,7 +411,7 @@ def _store_outputs(w, i, k, st, sig, so, th_out, diss_out, status_out):
     status -1 (its outputs are not touched, so the point kernel may be called with outputs that are
     its inputs, and a point it rejects keeps what the caller had there, as before)."""
     if not (w[W_OK * BLOCK + i] > 0.0):
-        status_out[k] = -1
+        status_out[k] = ST_DEFERRED
         return
     for a in range(3):
         for c in range(3):
@@ -428,7 +428,7 @@ def _store_outputs(w, i, k, st, sig, so, th_out, diss_out, status_out):
     so[k, S_PRESS] = w[W_PRESS * BLOCK + i]
     th_out[k] = w[W_TH * BLOCK + i]
     diss_out[k] = diss
-    status_out[k] = 0
+    status_out[k] = ST_OK
 
 
 # compiled without reference counting: NRT increments/decrements around the inlined phase functions
@@ -439,6 +439,7 @@ def _run_blocks(w, F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out
     n = F1.shape[0]
     nb_ = n // BLOCK
     # the parameters as a tuple: values in registers, not loads that might alias the work array
+    # (one entry per base kernel-vector entry, N_PBASE of them: checked at import below)
     pt = (p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8], p[9], p[10], p[11], p[12], p[13],
           p[14], p[15], p[16], p[17], p[18], p[19], p[20], p[21], p[22])
     for blk in range(nb_):
@@ -467,6 +468,10 @@ def _run_blocks(w, F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out
         for i in range(BLOCK):
             _store_outputs(w, i, k0 + i, state, sig, state_out, theta_out, diss_out, status_out)
     return nb_ * BLOCK
+
+
+if N_PBASE != 23:  # pragma: no cover - a layout change must extend the tuple in _run_blocks
+    raise ImportError(f"bcpmat._kernel_block: _run_blocks packs 23 parameters, the layout has {N_PBASE}")
 
 
 @nb.njit(cache=True, error_model="numpy")

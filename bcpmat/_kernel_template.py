@@ -36,9 +36,8 @@ inverse Langevin function, ``update_points`` first runs the *block kernel*
 (``bcpmat._kernel_block``: the same integration vectorised across 32 points, ~3x faster) and
 redoes here only the points it leaves (status -1).
 
-Status codes returned per point: 0 ok, 1 network-N locking stretch reached, 2 network-I locking
-stretch reached, 3 invalid deformation gradient (NaN/inf or det F <= 0), 4 local Newton failed after
-sub-stepping, 5 invalid temperature, 6 invalid time step, 7 invalid state.
+Status codes returned per point: the ``ST_*`` constants of ``bcpmat._kernel_layout.STATUS`` (the one
+table of codes and messages).
 """
 import math
 
@@ -48,7 +47,8 @@ import numpy as np
 from bcpmat._kernel_layout import (  # noqa: F401  (the P_* names are read off kernel modules)
     P_BETA, P_CP, P_DIL0_I, P_GD0, P_IL0_I, P_IL0_N, P_ILMETH, P_K_I, P_K_N, P_LL_I, P_LL_N, P_M,
     P_MU_I, P_MU_N, P_RHO, P_TAU, S_CHAIN_I, S_CHAIN_N, S_EPSP, S_FP, S_GDOT, S_PRESS, S_THINIT, S_WP,
-    N_SBASE, SQ23, THIRD)
+    N_SBASE, SQ23, ST_BAD_DT, ST_BAD_F, ST_BAD_STATE, ST_BAD_THETA, ST_DRIVER, ST_LOCK_I, ST_LOCK_N,
+    ST_NEWTON, ST_OK, THIRD)
 from bcpmat._kernel_block import update_blocks
 from bcpmat._kernel_common import eight_chain_dev, f_eps, f_theta
 from bcpmat.langevin import inv_langevin_deriv_near, inv_langevin_scalar
@@ -120,7 +120,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     """
     J = det3(F1)
     if not (J > 0.0) or not math.isfinite(J):
-        return th_n, 0.0, 3, 0
+        return th_n, 0.0, ST_BAD_F, 0
     eps_pn = st[ks, S_EPSP]
     th_init = st[ks, S_THINIT]
     gdot_prev = st[ks, S_GDOT]
@@ -151,7 +151,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     lamN = math.sqrt(trbs / 3.0)
     xN = lamN / p[P_LL_N]
     if not (xN < 1.0):
-        return th_n, 0.0, 1, 0
+        return th_n, 0.0, ST_LOCK_N, 0
     cN = mu_N / (J * lamN) * inv_langevin_scalar(xN, il_meth) / p[P_IL0_N]
     pN = p[P_K_N] * (J - 1.0)
 
@@ -159,12 +159,12 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     Fp = (st[ks, 0], st[ks, 1], st[ks, 2], st[ks, 3], st[ks, 4], st[ks, 5], st[ks, 6], st[ks, 7], st[ks, 8])
     Fpi, dFp = inv3(Fp)
     if not (dFp > 0.0) or not math.isfinite(dFp):
-        return th_n, 0.0, 7, 0
+        return th_n, 0.0, ST_BAD_STATE, 0
     Fe = mul3(F1, Fpi)
     be = mul3_nt(Fe, Fe)
     w, Q = sym_eig3(be)
     if not (w[0] > 0.0 and w[1] > 0.0 and w[2] > 0.0):
-        return th_n, 0.0, 3, 0
+        return th_n, 0.0, ST_BAD_F, 0
     et0 = 0.5 * math.log(w[0]); et1 = 0.5 * math.log(w[1]); et2 = 0.5 * math.log(w[2])
     lnJ3 = (et0 + et1 + et2) / 3.0
     et0 -= lnJ3; et1 -= lnJ3; et2 -= lnJ3
@@ -181,7 +181,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     tau_tr, xI, s, dsde, yr, dyr = _dev_stress_I(et0, et1, et2, A, lam_LI, il_meth, 1.0 / lam_LI, yr, dyr)
     xr = xI
     if tau_tr < 0.0:
-        return th_n, 0.0, 2, 0
+        return th_n, 0.0, ST_LOCK_I, 0
     e0 = et0; e1 = et1; e2 = et2
     tau = tau_tr
 
@@ -253,7 +253,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                 tau, xI, s, dsde, yr, dyr = _dev_stress_I(e0, e1, e2, A, lam_LI, il_meth, xr, yr, dyr)
                 xr = xI
                 if tau < 0.0:
-                    return th_n, 0.0, 2, it
+                    return th_n, 0.0, ST_LOCK_I, it
                 # dtau/d dgam = -sum_jk n_k ds_k/de_j N_j with n = s/tau
                 if tau > 0.0:
                     itau = 1.0 / tau
@@ -301,7 +301,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                 x = xn
             iters += it + 1
             if not conv:
-                return th_n, 0.0, 4, iters
+                return th_n, 0.0, ST_NEWTON, iters
             # ---- stage B: 4x4 Newton on (e, x) if N(e) differs from the trial direction ----
             if tau > 0.0:
                 dmax = max(abs(s[0] / tau - N0), abs(s[1] / tau - N1), abs(s[2] / tau - N2))
@@ -335,7 +335,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     if not (tau > 0.0):
                         if loose:
                             break
-                        return th_n, 0.0, (2 if tau < 0.0 else 4), iters + it
+                        return th_n, 0.0, (ST_LOCK_I if tau < 0.0 else ST_NEWTON), iters + it
                     it_ = 1.0 / tau
                     n0 = s[0] * it_; n1 = s[1] * it_; n2 = s[2] * it_
                     g0 = n0 * d[0] + n1 * d[3] + n2 * d[6]
@@ -370,7 +370,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     if not (abs(detA) > 0.0):
                         if loose:
                             break
-                        return th_n, 0.0, 4, iters + it
+                        return th_n, 0.0, ST_NEWTON, iters + it
                     cfac = S * dft / ft * cth * dgam * x
                     dd0 = (g0 - cfac * g0) * sc; dd1 = (g1 - cfac * g1) * sc; dd2 = (g2 - cfac * g2) * sc
                     dS_dx = S * (dfe / fe * SQ23 * ddg + dft / ft * cth * tau * ddg + dlnH)
@@ -380,7 +380,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     if not (abs(schur) > 0.0):
                         if loose:
                             break
-                        return th_n, 0.0, 4, iters + it
+                        return th_n, 0.0, ST_NEWTON, iters + it
                     e0 += du0
                     e1 += du1
                     e2 += du2
@@ -391,7 +391,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                 if not conv:
                     if loose:
                         continue
-                    return th_n, 0.0, 4, iters
+                    return th_n, 0.0, ST_NEWTON, iters
             break
         # (dgam = dt gd0 x^(m-1) x was evaluated at the converged x in the last iteration)
 
@@ -445,7 +445,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     for q in range(N_SBASE, st.shape[1]):
         so[ko, q] = st[ks, q]
     th_new = th if adiabatic else th_n
-    return th_new, diss, 0, iters
+    return th_new, diss, ST_OK, iters
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -468,7 +468,7 @@ def point_update(Fn, F1, k, dt, th_n, st, so, p, adiabatic, sig):
     (theta_{n+1} [K], dissipation [J/m^3], status, local iterations)
     """
     th, diss, status, iters = _point_first(Fn, F1, k, dt, th_n, st, so, p, adiabatic, sig)
-    if status != 4:
+    if status != ST_NEWTON:
         return th, diss, status, iters
     return _substep(load3(Fn, k), load3(F1, k), dt, th_n, st, k, so, p, adiabatic, sig)
 
@@ -478,14 +478,14 @@ def _point_first(Fn, F1, k, dt, th_n, st, so, p, adiabatic, sig):
     """``point_update`` without the sub-stepping (status 4 asks the caller to sub-step); compiled
     without reference counting like ``_step`` (it allocates nothing)."""
     if not (dt > 0.0) or not math.isfinite(dt):
-        return th_n, 0.0, 6, 0
+        return th_n, 0.0, ST_BAD_DT, 0
     if not (th_n > 0.0) or not math.isfinite(th_n):
-        return th_n, 0.0, 5, 0
+        return th_n, 0.0, ST_BAD_THETA, 0
     Fa = load3(Fn, k)
     Fb = load3(F1, k)
     for q in range(9):
         if not math.isfinite(Fb[q]):
-            return th_n, 0.0, 3, 0
+            return th_n, 0.0, ST_BAD_F, 0
     return _step(Fa, Fb, dt, th_n, st, k, so, k, p, adiabatic, sig, k)
 
 
@@ -496,7 +496,7 @@ def _substep(Fa, Fb, dt, th_n, st, k, so, p, adiabatic, sig):
     sa = np.empty((1, ns))
     sb = np.empty((1, ns))
     nsub = 2
-    status = 4
+    status = ST_NEWTON
     iters = 0
     while nsub <= 64:
         for q in range(ns):
@@ -515,7 +515,7 @@ def _substep(Fa, Fb, dt, th_n, st, k, so, p, adiabatic, sig):
                   Fa[6] + a1 * (Fb[6] - Fa[6]), Fa[7] + a1 * (Fb[7] - Fa[7]), Fa[8] + a1 * (Fb[8] - Fa[8]))
             tha, d, status, it = _step(F0, F1, dt / nsub, tha, sa, 0, sb, 0, p, adiabatic, sig, k)
             iters += it
-            if status != 0:
+            if status != ST_OK:
                 ok = False
                 break
             dtot += d
@@ -525,11 +525,11 @@ def _substep(Fa, Fb, dt, th_n, st, k, so, p, adiabatic, sig):
             for q in range(ns):
                 so[k, q] = sa[0, q]
             so[k, S_WP] = st[k, S_WP] + dtot
-            return tha, dtot, 0, iters
-        if status != 4:
+            return tha, dtot, ST_OK, iters
+        if status != ST_NEWTON:
             return th_n, 0.0, status, iters
         nsub *= 2
-    return th_n, 0.0, 4, iters
+    return th_n, 0.0, ST_NEWTON, iters
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -547,15 +547,33 @@ def update_points(Fn, F1, dt, theta, state, p, adiabatic, sig, state_out, theta_
             and dt > 0.0 and math.isfinite(dt)):
         done = update_blocks(F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out, diss_out, status_out)
     for i in range(n):
-        if i < done and status_out[i] == 0:
+        if i < done and status_out[i] == ST_OK:
             continue
         # = point_update, with the reference-count-free first attempt called directly
         th, d, stt, it = _point_first(Fn, F1, i, dt, theta[i], state, state_out, p, adiabatic, sig)
-        if stt == 4:
+        if stt == ST_NEWTON:
             th, d, stt, it = _substep(load3(Fn, i), load3(F1, i), dt, theta[i], state, i, state_out, p, adiabatic, sig)
         theta_out[i] = th
         diss_out[i] = d
         status_out[i] = stt
+
+
+#: points per task of ``update_points_parallel``: 16 blocks of the block kernel
+CHUNK = 512
+
+
+@nb.njit(parallel=True, cache=True, error_model="numpy")
+def update_points_parallel(Fn, F1, dt, theta, state, p, adiabatic, sig, state_out, theta_out, diss_out,
+                           status_out):
+    """``update_points`` on chunks of ``CHUNK`` points in parallel threads (numba ``prange``); each
+    chunk writes only its own rows, and a chunk of whole blocks takes exactly the path a serial call
+    would, so the result equals ``update_points`` bit for bit."""
+    n = Fn.shape[0]
+    for c in nb.prange((n + CHUNK - 1) // CHUNK):
+        a = c * CHUNK
+        b = min(n, a + CHUNK)
+        update_points(Fn[a:b], F1[a:b], dt, theta[a:b], state[a:b], p, adiabatic, sig[a:b], state_out[a:b],
+                      theta_out[a:b], diss_out[a:b], status_out[a:b])
 
 
 # ============================ compiled material-point drivers ============================
@@ -569,7 +587,7 @@ def drive_uniaxial(t, eps_axial, lateral_free, th0, st0, p, adiabatic, rtol, ato
     solved per increment (secant-Newton on ln lam_t) so that ``sigma_22 = sigma_33 = 0`` within
     ``max(rtol |sigma_11|, atol)`` (uniaxial stress); otherwise ``lam_t = 1`` (uniaxial strain).
     An increment whose lateral Newton fails is split into 2, 4, ..., 32 sub-increments.
-    Returns (status, step): status 0 ok, 8 lateral Newton failed, else the material status.
+    Returns (status, step): ST_OK, ST_DRIVER (lateral Newton failed) or the material status.
     """
     n = t.shape[0]
     ns = st0.shape[0]
@@ -590,7 +608,7 @@ def drive_uniaxial(t, eps_axial, lateral_free, th0, st0, p, adiabatic, rtol, ato
     out_diss[0] = 0.0
     out_iter[0] = 0
     ratio = -0.45  # d ln(lam_t) / d ln(lam_a), updated as the run goes
-    status = 0
+    status = ST_OK
     for k in range(1, n):
         nsub = 1
         done = False
@@ -618,14 +636,14 @@ def drive_uniaxial(t, eps_axial, lateral_free, th0, st0, p, adiabatic, rtol, ato
                 if not lateral_free:
                     F1[0, 1, 1] = 1.0; F1[0, 2, 2] = 1.0
                     th_new, d, status, it = point_update(Fa, F1, 0, dt, th_a, sw, sn, p, adiabatic, sig)
-                    if status != 0:
+                    if status != ST_OK:
                         return status, k
                     its += 1
                 else:
                     u0 = math.log(lt) + ratio * dla
                     F1[0, 1, 1] = math.exp(u0); F1[0, 2, 2] = F1[0, 1, 1]
                     th_new, d, status, it = point_update(Fa, F1, 0, dt, th_a, sw, sn, p, adiabatic, sig)
-                    if status != 0:
+                    if status != ST_OK:
                         return status, k
                     r0 = sig[0, 1, 1]
                     its += 1
@@ -637,7 +655,7 @@ def drive_uniaxial(t, eps_axial, lateral_free, th0, st0, p, adiabatic, rtol, ato
                         while its < max_iter * nsub:
                             F1[0, 1, 1] = math.exp(u1); F1[0, 2, 2] = F1[0, 1, 1]
                             th_new, d, status, it = point_update(Fa, F1, 0, dt, th_a, sw, sn, p, adiabatic, sig)
-                            if status != 0:
+                            if status != ST_OK:
                                 return status, k
                             r1 = sig[0, 1, 1]
                             its += 1
@@ -665,7 +683,7 @@ def drive_uniaxial(t, eps_axial, lateral_free, th0, st0, p, adiabatic, rtol, ato
             else:
                 nsub *= 2
         if not done:
-            return 8, k
+            return ST_DRIVER, k
         th = th_a
         for q in range(ns):
             st[0, q] = sn[0, q]
@@ -676,7 +694,7 @@ def drive_uniaxial(t, eps_axial, lateral_free, th0, st0, p, adiabatic, rtol, ato
         out_state[k] = st[0]
         out_diss[k] = dtot
         out_iter[k] = its
-    return 0, n - 1
+    return ST_OK, n - 1
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -734,7 +752,7 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
     Fa = np.zeros((1, 3, 3))
     tg = np.empty(9)
     dF_prev = np.zeros(9)
-    status = 0
+    status = ST_OK
     th_new = th
     d = 0.0
     for k in range(1, n):
@@ -762,7 +780,7 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
                 conv = False
                 for it in range(max_iter):
                     th_new, d, status = _mixed_eval(Fa, F1, dt, tha, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, r)
-                    if status != 0:
+                    if status != ST_OK:
                         ok = False
                         break
                     it_tot += 1
@@ -810,9 +828,9 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
             else:
                 nsub *= 2
         if not done:
-            if status != 0:
+            if status != ST_OK:
                 return status, k
-            return 8, k
+            return ST_DRIVER, k
         for c in range(9):
             dF_prev[c] = Fa[0, c // 3, c % 3] - Fn[0, c // 3, c % 3]
         Fn[0] = Fa[0]
@@ -825,4 +843,4 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
         out_state[k] = st[0]
         out_diss[k] = dtot
         out_iter[k] = it_tot
-    return 0, n - 1
+    return ST_OK, n - 1

@@ -6,6 +6,8 @@ import json
 import sys
 from pathlib import Path
 
+from bcpmat.errors import InputError
+
 __all__ = ["register"]
 
 DEMO_RATES = (1e-3, 1e-1, 1e1, 1e3, 1e5)
@@ -128,7 +130,7 @@ def _drive(args) -> int:
         tab = pd.read_csv(path)
         for col in ("time_s", "true_strain"):
             if col not in tab:
-                raise ValueError(f"{path}: missing column {col!r} (have {', '.join(tab.columns)})")
+                raise InputError(f"{path}: missing column {col!r} (have {', '.join(tab.columns)})")
         df = drivers.strain_history(mat, tab["time_s"].to_numpy(), tab["true_strain"].to_numpy(), args.mode,
                                     args.temperature, args.thermal)
     elif args.case == "shear":
@@ -138,7 +140,7 @@ def _drive(args) -> int:
         try:
             segs = json.loads(text)
         except json.JSONDecodeError as exc:
-            raise ValueError(f"segments are not valid JSON: {exc}") from None
+            raise InputError(f"segments are not valid JSON: {exc}") from None
         df = drivers.load_unload_relax(mat, segs, args.temperature, args.thermal)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -160,6 +162,7 @@ def _demo(args) -> int:
     import pandas as pd
 
     from bcpmat import drivers
+    from bcpmat.thermal import resolve_thermal
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -170,7 +173,7 @@ def _demo(args) -> int:
     frames = []
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for rate in args.rates:
-        adi = drivers.resolve_thermal(args.thermal, args.strain, rate)
+        adi = resolve_thermal(args.thermal, strain=args.strain, strain_rate_1_per_s=rate).adiabatic
         df = drivers.uniaxial_stress(mat, rate, args.strain, "compression", args.steps, args.temperature,
                                      "adiabatic" if adi else "isothermal")
         df.insert(0, "strain_rate_1_per_s", rate)
@@ -199,6 +202,6 @@ def _demo(args) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    from bcpmat.cli import main
+    from bcp_cli import main
 
     sys.exit(main(["demo"]))

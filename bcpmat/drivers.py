@@ -21,11 +21,14 @@ from typing import Mapping, Sequence
 import numpy as np
 import pandas as pd
 
+from bcpmat._kernel_layout import (S_CHAIN_I, S_CHAIN_N, S_EPSP, S_GDOT, S_PRESS, S_WP, STATUS_MESSAGES)
 from bcpmat.errors import BcpError
-from bcpmat.material import STATUS_MESSAGES, Material
+from bcpmat.material import Material
+from bcpmat.thermal import resolve_thermal
 
 __all__ = [
     "DriverError",
+    "DriverInputError",
     "uniaxial",
     "uniaxial_stress",
     "uniaxial_strain",
@@ -35,11 +38,8 @@ __all__ = [
     "mixed",
     "constant_rate_path",
     "segments_path",
-    "resolve_thermal",
 ]
 
-_STATUS = dict(STATUS_MESSAGES)
-_STATUS[8] = "Newton on the free (stress-controlled) components did not converge after 32 sub-increments"
 MODES = ("compression", "tension")
 
 
@@ -47,32 +47,22 @@ class DriverError(BcpError, RuntimeError):
     """A driver increment failed; the message names the step, the time and the values."""
 
 
+class DriverInputError(BcpError, ValueError):
+    """Bad input to a driver (rate, strain, path, component); the message names it and its value."""
+
+
 # ----------------------------------------------------------------------------- inputs
 def _check_positive(name: str, value: float) -> float:
     v = float(value)
     if not math.isfinite(v) or v <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        raise DriverInputError(f"{name} must be a positive finite number, got {value!r}")
     return v
 
 
-def resolve_thermal(thermal: str, strain: float, rate: float, specimen_size_m: float = 5e-3,
-                    diffusivity_m2_s: float = 1e-7) -> bool:
-    """True for an adiabatic run, False for isothermal.
-
-    ``auto`` compares the test duration ``t = |strain| / rate`` with the heat-diffusion time
-    ``t_d = L^2 / alpha`` of the specimen (defaults: L = 5 mm, alpha = 1e-7 m^2/s, i.e. t_d = 250 s,
-    typical for polymers): adiabatic when ``t < t_d``, isothermal otherwise.  For the transition
-    itself use the ``partial_adiabatic`` effect.
-    """
-    if thermal == "adiabatic":
-        return True
-    if thermal == "isothermal":
-        return False
-    if thermal == "auto":
-        t_test = abs(strain) / _check_positive("strain rate", rate)
-        t_d = specimen_size_m ** 2 / diffusivity_m2_s
-        return t_test < t_d
-    raise ValueError(f"thermal must be 'adiabatic', 'isothermal' or 'auto', got {thermal!r}")
+def _adiabatic(thermal: str, strain: float, rate: float) -> bool:
+    """The limit a driver run takes: :func:`bcpmat.thermal.resolve_thermal` (``auto``: from the test
+    duration ``|strain| / rate`` against the heat-diffusion time of a 5 mm polymer specimen)."""
+    return resolve_thermal(thermal, strain=strain, strain_rate_1_per_s=rate).adiabatic
 
 
 def constant_rate_path(rate: float, strain: float, n_steps: int, mode: str = "compression"):
@@ -81,7 +71,7 @@ def constant_rate_path(rate: float, strain: float, n_steps: int, mode: str = "co
     strain = _check_positive("strain magnitude", strain)
     n_steps = int(n_steps)
     if n_steps < 1:
-        raise ValueError(f"n_steps must be >= 1, got {n_steps}")
+        raise DriverInputError(f"n_steps must be >= 1, got {n_steps}")
     sign = _mode_sign(mode)
     t = np.linspace(0.0, strain / rate, n_steps + 1)
     return t, sign * rate * t
@@ -104,12 +94,12 @@ def segments_path(segments: Sequence[Mapping], max_increment: float = 2e-3, hold
             e.extend([e[-1]] * hold_steps)
             continue
         if "to" not in seg or "rate" not in seg:
-            raise ValueError(f"segment {k} must have 'to' and 'rate' (ramp) or 'hold' (relaxation), got {dict(seg)!r}")
+            raise DriverInputError(f"segment {k} must have 'to' and 'rate' (ramp) or 'hold' (relaxation), got {dict(seg)!r}")
         rate = _check_positive(f"segment {k} rate", seg["rate"])
         target = float(seg["to"])
         span = target - e[-1]
         if span == 0.0:
-            raise ValueError(f"segment {k} ramps to the strain it starts from ({target})")
+            raise DriverInputError(f"segment {k} ramps to the strain it starts from ({target})")
         n = max(1, int(math.ceil(abs(span) / max_increment)))
         frac = np.arange(1, n + 1) / n
         t.extend(t[-1] + frac * abs(span) / rate)
@@ -119,7 +109,7 @@ def segments_path(segments: Sequence[Mapping], max_increment: float = 2e-3, hold
 
 def _mode_sign(mode: str) -> float:
     if mode not in MODES:
-        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        raise DriverInputError(f"mode must be one of {MODES}, got {mode!r}")
     return -1.0 if mode == "compression" else 1.0
 
 
@@ -127,16 +117,16 @@ def _check_path(t, eps, what: str = "strain history"):
     t = np.ascontiguousarray(t, dtype=float)
     eps = np.ascontiguousarray(eps, dtype=float)
     if t.ndim != 1 or t.shape != eps.shape or t.size < 2:
-        raise ValueError(f"{what}: time and strain must be 1-D arrays of equal length >= 2")
+        raise DriverInputError(f"{what}: time and strain must be 1-D arrays of equal length >= 2")
     for name, a in (("time", t), ("strain", eps)):
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
-            raise ValueError(f"{what}: {name} at row {bad[0]} is {a[bad[0]]!r} (not finite)")
+            raise DriverInputError(f"{what}: {name} at row {bad[0]} is {a[bad[0]]!r} (not finite)")
     dt = np.diff(t)
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:
         i = bad[0] + 1
-        raise ValueError(f"{what}: time must increase strictly; row {i} has t = {t[i]!r} after {t[i - 1]!r}")
+        raise DriverInputError(f"{what}: time must increase strictly; row {i} has t = {t[i]!r} after {t[i - 1]!r}")
     return t, eps
 
 
@@ -163,13 +153,13 @@ def to_frame(material: Material, t, F, sig, theta, state, diss, iters) -> pd.Dat
     for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)):
         d[f"sigma_{i + 1}{j + 1}_MPa"] = sig[:, i, j] / 1e6
     d["temperature_K"] = theta
-    d["eps_p"] = state[:, 9]
-    d["gdot_p_1_per_s"] = state[:, 10]
-    d["plastic_work_J_per_m3"] = state[:, 11]
+    d["eps_p"] = state[:, S_EPSP]
+    d["gdot_p_1_per_s"] = state[:, S_GDOT]
+    d["plastic_work_J_per_m3"] = state[:, S_WP]
     d["dissipation_J_per_m3"] = diss
-    d["pressure_MPa"] = state[:, 15] / 1e6
-    d["chain_ratio_N"] = state[:, 13]
-    d["chain_ratio_I"] = state[:, 14]
+    d["pressure_MPa"] = state[:, S_PRESS] / 1e6
+    d["chain_ratio_N"] = state[:, S_CHAIN_N]
+    d["chain_ratio_I"] = state[:, S_CHAIN_I]
     d["iterations"] = iters
     df = pd.DataFrame(d)
     df.attrs["material"] = material.params.name
@@ -177,7 +167,7 @@ def to_frame(material: Material, t, F, sig, theta, state, diss, iters) -> pd.Dat
 
 
 def _raise(status: int, step: int, t, F, theta, what: str):
-    msg = _STATUS.get(int(status), f"status {status}")
+    msg = STATUS_MESSAGES.get(int(status), f"status {status}")
     Fk = F[step - 1] if step > 0 else F[0]
     raise DriverError(
         f"{what}: increment {step} (t = {t[step]:.6g} s) failed: {msg}; "
@@ -198,7 +188,7 @@ def uniaxial(material: Material, t, eps_axial, lateral_free: bool = True, temper
     out_F = np.empty((n, 3, 3)); out_sig = np.empty((n, 3, 3)); out_th = np.empty(n)
     out_st = np.empty((n, ns)); out_d = np.empty(n); out_it = np.empty(n, dtype=np.int64)
     st0 = material.init_state(1, temperature)[0]
-    status, step = material._mod.drive_uniaxial(
+    status, step = material.compiled.drive_uniaxial(
         t, eps, bool(lateral_free), temperature, st0, material.vector, bool(adiabatic), float(rtol), float(atol),
         int(max_iter), out_F, out_sig, out_th, out_st, out_d, out_it)
     if status != 0:
@@ -212,10 +202,10 @@ def uniaxial_stress(material: Material, rate: float, strain: float, mode: str = 
     """Uniaxial stress at constant true strain rate ``rate`` [1/s] to true strain ``|strain|``.
 
     ``mode``: ``compression`` or ``tension``; ``thermal``: ``adiabatic``, ``isothermal`` or ``auto``
-    (see :func:`resolve_thermal`).
+    (see :mod:`bcpmat.thermal`).
     """
     t, eps = constant_rate_path(rate, strain, n_steps, mode)
-    adi = resolve_thermal(thermal, strain, rate)
+    adi = _adiabatic(thermal, strain, rate)
     return uniaxial(material, t, eps, True, temperature, adi,
                     what=f"uniaxial-stress {mode} at {rate:g} 1/s", **kw)
 
@@ -225,7 +215,7 @@ def uniaxial_strain(material: Material, rate: float, strain: float, mode: str = 
                     **kw) -> pd.DataFrame:
     """Uniaxial strain (lateral stretches held at 1) at constant axial true strain rate."""
     t, eps = constant_rate_path(rate, strain, n_steps, mode)
-    adi = resolve_thermal(thermal, strain, rate)
+    adi = _adiabatic(thermal, strain, rate)
     return uniaxial(material, t, eps, False, temperature, adi,
                     what=f"uniaxial-strain {mode} at {rate:g} 1/s", **kw)
 
@@ -245,7 +235,7 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
         e = sign * e
     elif not np.all(sign * e >= 0.0):
         k = int(np.flatnonzero(np.sign(e) != np.sign(e[np.argmax(np.abs(e))]))[0])
-        raise ValueError(f"strain history: strains change sign (row {k}: {e[k]!r}); give magnitudes for mode {mode!r}")
+        raise DriverInputError(f"strain history: strains change sign (row {k}: {e[k]!r}); give magnitudes for mode {mode!r}")
     if e[0] != 0.0:
         # the record starts from an undeformed specimen at its first time
         t = np.concatenate([[t[0] - max(1e-12, 1e-6 * (t[-1] - t[0]))], t])
@@ -261,7 +251,7 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
     t2 = np.concatenate(tt)
     e2 = np.concatenate(ee)
     rate = np.max(np.abs(np.diff(e2) / np.diff(t2)))
-    adi = resolve_thermal(thermal, float(np.max(np.abs(e2))), float(rate))
+    adi = _adiabatic(thermal, float(np.max(np.abs(e2))), float(rate))
     return uniaxial(material, t2, e2, True, temperature, adi, what="strain-history uniaxial stress", **kw)
 
 
@@ -271,8 +261,8 @@ def load_unload_relax(material: Material, segments: Sequence[Mapping], temperatu
     """Uniaxial stress (or strain) through ramps and holds, see :func:`segments_path`."""
     t, e = segments_path(segments, max_increment)
     if thermal == "auto":
-        raise ValueError("thermal='auto' is ambiguous for a multi-segment path; choose adiabatic or isothermal")
-    return uniaxial(material, t, e, lateral_free, temperature, resolve_thermal(thermal, 0, 1),
+        raise DriverInputError("thermal='auto' is ambiguous for a multi-segment path; choose adiabatic or isothermal")
+    return uniaxial(material, t, e, lateral_free, temperature, _adiabatic(thermal, 0, 1),
                     what="load-unload-relax", **kw)
 
 
@@ -303,29 +293,29 @@ def mixed(material: Material, time_s, prescribed: Mapping[str, object], temperat
         targets[:, c] = 1.0
     for comp, spec in prescribed.items():
         if comp not in _COMPS:
-            raise ValueError(f"mixed driver: unknown component {comp!r}; use one of {sorted(_COMPS)}")
+            raise DriverInputError(f"mixed driver: unknown component {comp!r}; use one of {sorted(_COMPS)}")
         try:
             kind, vals = spec
         except (TypeError, ValueError):
-            raise ValueError(f"mixed driver: component {comp} must be ('F', values) or ('stress', values)") from None
+            raise DriverInputError(f"mixed driver: component {comp} must be ('F', values) or ('stress', values)") from None
         if kind not in ("F", "stress"):
-            raise ValueError(f"mixed driver: component {comp} control must be 'F' or 'stress', got {kind!r}")
+            raise DriverInputError(f"mixed driver: component {comp} control must be 'F' or 'stress', got {kind!r}")
         v = np.broadcast_to(np.asarray(vals, dtype=float), (n,))
         bad = np.flatnonzero(~np.isfinite(v))
         if bad.size:
-            raise ValueError(f"mixed driver: component {comp} value at row {bad[0]} is not finite")
+            raise DriverInputError(f"mixed driver: component {comp} value at row {bad[0]} is not finite")
         c = _COMPS[comp]
         targets[:, c] = v
         ctrl[c] = 1 if kind == "stress" else 0
     for i in range(3):
         for j in range(i + 1, 3):
             if ctrl[3 * i + j] and ctrl[3 * j + i]:
-                raise ValueError(f"mixed driver: sigma_{i + 1}{j + 1} and sigma_{j + 1}{i + 1} cannot both be "
+                raise DriverInputError(f"mixed driver: sigma_{i + 1}{j + 1} and sigma_{j + 1}{i + 1} cannot both be "
                                  "controlled (sigma is symmetric); prescribe one of F_ij/F_ji")
     for c in np.flatnonzero(ctrl == 0):
         if c in (0, 4, 8) and np.any(targets[:, c] <= 0):
             k = int(np.flatnonzero(targets[:, c] <= 0)[0])
-            raise ValueError(f"mixed driver: F_{c // 3 + 1}{c % 3 + 1} must stay > 0; row {k} has {targets[k, c]!r}")
+            raise DriverInputError(f"mixed driver: F_{c // 3 + 1}{c % 3 + 1} must stay > 0; row {k} has {targets[k, c]!r}")
     if max_increment is not None:
         # subdivide so that no F-controlled component moves more than max_increment per increment
         dF = np.abs(np.diff(targets[:, ctrl == 0], axis=0)).max(axis=1) if np.any(ctrl == 0) else np.zeros(n - 1)
@@ -344,7 +334,7 @@ def mixed(material: Material, time_s, prescribed: Mapping[str, object], temperat
     out_F = np.empty((n, 3, 3)); out_sig = np.empty((n, 3, 3)); out_th = np.empty(n)
     out_st = np.empty((n, ns)); out_d = np.empty(n); out_it = np.empty(n, dtype=np.int64)
     st0 = material.init_state(1, temperature)[0]
-    status, step = material._mod.drive_mixed(t, targets, ctrl, temperature, st0, material.vector, bool(adiabatic),
+    status, step = material.compiled.drive_mixed(t, targets, ctrl, temperature, st0, material.vector, bool(adiabatic),
                                              float(rtol), float(atol), int(max_iter), out_F, out_sig, out_th,
                                              out_st, out_d, out_it)
     if status != 0:
@@ -359,5 +349,5 @@ def simple_shear(material: Material, rate: float, gamma: float, n_steps: int = 5
     rate = _check_positive("shear rate", rate)
     gamma = _check_positive("shear strain", gamma)
     t = np.linspace(0.0, gamma / rate, int(n_steps) + 1)
-    adi = resolve_thermal(thermal, gamma, rate)
+    adi = _adiabatic(thermal, gamma, rate)
     return mixed(material, t, {"12": ("F", rate * t)}, temperature, adi)

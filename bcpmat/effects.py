@@ -58,6 +58,9 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from bcpmat.errors import InputError, UnknownNameError
+from bcpmat.params import ParameterSpec
+
 __all__ = [
     "Effect",
     "EffectParameter",
@@ -72,16 +75,14 @@ __all__ = [
 KINDS = ("flow_factor", "modulus_I", "modulus_N", "heat", "viscous_stress")
 
 
-@dataclass(frozen=True)
-class EffectParameter:
-    """A parameter of an effect: ``null`` switches the effect off; ``lower``/``upper`` bound it."""
-
-    name: str
-    null: float
-    lower: float
-    upper: float
-    unit: str
-    doc: str
+def EffectParameter(name: str, null: float, lower: float, upper: float, unit: str, doc: str,
+                    typical: float | None = None) -> ParameterSpec:
+    """A parameter of an effect, as the one :class:`bcpmat.params.ParameterSpec`: ``null`` switches
+    the effect off, ``[lower, upper]`` are its physical (and default calibration) bounds, ``typical``
+    a plausible, clearly visible magnitude (the diagnostics' score-test step; default: null plus
+    10 % of the range), ``unit`` the unit the hook reads the value in."""
+    return ParameterSpec(name=name, unit=unit, doc=doc, lower=float(lower), upper=float(upper),
+                         null=float(null), typical=None if typical is None else float(typical))
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,11 @@ class Effect:
     doc : physics documentation with references.
     identifiable_from : which tests make its parameters identifiable.
     needs_rate : whether the hook reads ``d_eff`` (the kernel then computes it).
+    in_catalogue : whether the diagnostics' effect catalogue ranks it (False for effects that only
+        generate benchmark data).
+    switch : names of the parameters whose nulls switch the effect off (default: all); the others
+        are unidentified while it is off and are held at their ``null`` (the diagnostics free them
+        in a refit).
     """
 
     name: str
@@ -106,16 +112,36 @@ class Effect:
     doc: str = ""
     identifiable_from: str = ""
     needs_rate: bool = False
+    switch: tuple[str, ...] = ()
+    in_catalogue: bool = True
     source_file: str | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
-            raise ValueError(f"effect {self.name!r}: kind {self.kind!r} is not one of {KINDS}")
+            raise InputError(f"effect {self.name!r}: kind {self.kind!r} is not one of {KINDS}")
         if not hasattr(self.hook, "py_func"):
-            raise ValueError(f"effect {self.name!r}: hook must be a numba.njit function, got {self.hook!r}")
+            raise InputError(f"effect {self.name!r}: hook must be a numba.njit function, got {self.hook!r}")
         for p in self.parameters:
-            if not (p.lower <= p.null <= p.upper) or not all(map(math.isfinite, (p.null,))):
-                raise ValueError(f"effect {self.name!r}: parameter {p.name!r} null {p.null} outside [{p.lower}, {p.upper}]")
+            if p.null is None or not math.isfinite(p.null) or not (p.lower <= p.null <= p.upper):
+                raise InputError(f"effect {self.name!r}: parameter {p.name!r} null {p.null} outside [{p.lower}, {p.upper}]")
+            if p.typical is not None and not (p.lower <= p.typical <= p.upper):
+                raise InputError(f"effect {self.name!r}: parameter {p.name!r} typical {p.typical} outside [{p.lower}, {p.upper}]")
+        names = [p.name for p in self.parameters]
+        unknown = [n for n in self.switch if n not in names]
+        if unknown:
+            raise InputError(f"effect {self.name!r}: switch names unknown parameters {unknown}")
+        if not self.switch:
+            object.__setattr__(self, "switch", tuple(names))
+
+    @property
+    def switch_parameters(self) -> tuple[ParameterSpec, ...]:
+        """The parameters whose nulls switch the effect off."""
+        return tuple(p for p in self.parameters if p.name in self.switch)
+
+    @property
+    def nuisance_parameters(self) -> tuple[ParameterSpec, ...]:
+        """The other parameters (unidentified while the effect is off; held at their null)."""
+        return tuple(p for p in self.parameters if p.name not in self.switch)
 
     def nulls(self) -> dict[str, float]:
         return {p.name: p.null for p in self.parameters}
@@ -134,7 +160,7 @@ _REGISTRY: dict[str, Effect] = {}
 def register_effect(effect: Effect, replace: bool = True) -> Effect:
     """Add an effect to the registry (a user's own file calls this at import)."""
     if effect.name in _REGISTRY and not replace:
-        raise ValueError(f"effect {effect.name!r} is already registered")
+        raise InputError(f"effect {effect.name!r} is already registered")
     mod = sys.modules.get(effect.hook.py_func.__module__)
     src = getattr(mod, "__file__", None)
     if src and not str(effect.hook.py_func.__module__).startswith("bcpmat."):
@@ -146,7 +172,7 @@ def register_effect(effect: Effect, replace: bool = True) -> Effect:
 def get_effect(name: str) -> Effect:
     _ensure_builtins()
     if name not in _REGISTRY:
-        raise KeyError(f"unknown effect {name!r}; registered: {', '.join(sorted(_REGISTRY))}")
+        raise UnknownNameError(f"unknown effect {name!r}; registered: {', '.join(sorted(_REGISTRY))}")
     return _REGISTRY[name]
 
 

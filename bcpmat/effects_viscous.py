@@ -30,11 +30,13 @@ register_effect(Effect(
     kind="viscous_stress",
     hook=_viscous_network,
     parameters=(
-        EffectParameter("eta_V", 0.0, 0.0, 1e5, "Pa s", "viscosity of the third network at 1e3 1/s"),
+        # typical 2e3 Pa s: 3 eta rate = 12 MPa at 2e3 1/s in uniaxial compression (~20 % of Table 2's flow stress)
+        EffectParameter("eta_V", 0.0, 0.0, 1e5, "Pa s", "viscosity of the third network at 1e3 1/s", typical=2e3),
         EffectParameter("n_V", 1.0, 0.2, 1.5, "-", "rate exponent of the viscous stress (1: Newtonian)"),
     ),
     doc=__doc__,
     identifiable_from="several rates including Hopkinson-bar rates (the stress it adds grows with the "
                       "rate itself), or a relaxation hold (it vanishes at rest); n_V needs >= 2 high rates",
     needs_rate=True,
+    switch=("eta_V",),
 ))

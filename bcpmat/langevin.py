@@ -31,6 +31,8 @@ import math
 import numba as nb
 import numpy as np
 
+from bcpmat.errors import InputError
+
 __all__ = [
     "METHODS",
     "langevin",
@@ -235,12 +237,12 @@ def inverse_langevin(x, method: str = "exact"):
         for an unknown method or ``|x| >= 1`` (the chain would be at or beyond its locking stretch).
     """
     if method not in METHODS:
-        raise ValueError(f"unknown inverse-Langevin method {method!r}; choose one of {sorted(METHODS)}")
+        raise InputError(f"unknown inverse-Langevin method {method!r}; choose one of {sorted(METHODS)}")
     arr = np.asarray(x, dtype=float)
     bad = ~(np.abs(arr) < 1.0)
     if np.any(bad):
         v = arr[bad].ravel()[0]
-        raise ValueError(f"inverse Langevin needs |x| < 1 (chain below locking stretch); got x = {v!r}")
+        raise InputError(f"inverse Langevin needs |x| < 1 (chain below locking stretch); got x = {v!r}")
     flat = np.ascontiguousarray(arr.ravel())
     out = np.empty_like(flat)
     _inv_array(flat, METHODS[method], out)

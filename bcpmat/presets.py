@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from bcpmat.params import MaterialParameters
+from bcpmat.errors import UnknownNameError
 
 __all__ = ["table2", "PRESETS", "get_preset"]
 
@@ -37,5 +38,5 @@ PRESETS = {"table2": table2}
 
 def get_preset(name: str) -> MaterialParameters:
     if name not in PRESETS:
-        raise ValueError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
+        raise UnknownNameError(f"unknown preset {name!r}; available: {', '.join(PRESETS)}")
     return PRESETS[name]()

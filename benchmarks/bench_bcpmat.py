@@ -86,7 +86,7 @@ def main():
     times = []
     for _ in range(5):
         t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "bcpmat.cli", "--help"], check=True, capture_output=True, env=env)
+        subprocess.run([sys.executable, "-m", "bcp_cli", "--help"], check=True, capture_output=True, env=env)
         times.append(time.perf_counter() - t)
     print(f"bcp --help start-up (warm): {min(times):.3f} s  [goal < 2 s]")
 

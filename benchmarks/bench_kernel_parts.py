@@ -47,7 +47,7 @@ def _best(fn, n, repeat=7):
 
 def main():
     mat = bcpmat.Material(bcpmat.presets.table2())
-    mod = mat._mod
+    mod = mat.compiled
     F, F1, dt, th, st = prepared_state(mat, 100_000, np.random.default_rng(0))
     n = F.shape[0]
     p = mat.vector

@@ -121,7 +121,7 @@ def run_drivers(mat):
         n = t.size
         oF = np.zeros((n, 3, 3)); osg = np.zeros((n, 3, 3)); oth = np.zeros(n)
         ost = np.zeros((n, ns)); od = np.zeros(n); oit = np.zeros(n, dtype=np.int64)
-        status, step = mat._mod.drive_uniaxial(t, eps, True, 293.0, st0, mat.vector, True, 1e-8, 1e-3, 30,
+        status, step = mat.compiled.drive_uniaxial(t, eps, True, 293.0, st0, mat.vector, True, 1e-8, 1e-3, 30,
                                                oF, osg, oth, ost, od, oit)
         out[f"uniaxial_{rate:g}"] = dict(F=oF[None], sigma=osg[None], state=ost[None], theta=oth[None],
                                          diss=od[None], status=np.array([[status, step]]))
@@ -143,7 +143,7 @@ def run_drivers(mat):
         n = t.size
         oF = np.zeros((n, 3, 3)); osg = np.zeros((n, 3, 3)); oth = np.zeros(n)
         ost = np.zeros((n, ns)); od = np.zeros(n); oit = np.zeros(n, dtype=np.int64)
-        status, step = mat._mod.drive_mixed(t, targets, ctrl, 293.0, st0, mat.vector, True, 1e-8, 1e-3, 25,
+        status, step = mat.compiled.drive_mixed(t, targets, ctrl, 293.0, st0, mat.vector, True, 1e-8, 1e-3, 25,
                                             oF, osg, oth, ost, od, oit)
         out[name] = dict(F=oF[None], sigma=osg[None], state=ost[None], theta=oth[None],
                          diss=od[None], status=np.array([[status, step]]))

@@ -27,13 +27,12 @@ import pandas as pd
 
 import bcpmat
 from bcpmat.errors import BcpError
-from bcpmat.params import BASE_PARAMETERS, MaterialParameters
+from bcpmat.params import MaterialParameters
 from fits.objective import curve_residual, nmad, rmse, set_score
 from fits.simulate import SimulationError, simulate_curve
 
 __all__ = ["Calibration", "FitResult", "CalibrationError", "default_bounds", "evaluate"]
 
-_SPECS = {s.name: s for s in BASE_PARAMETERS}
 #: residual given to the optimiser for a curve the model cannot run (locking, ...): large, finite
 FAIL_RESIDUAL = 10.0
 
@@ -42,15 +41,14 @@ class CalibrationError(BcpError, ValueError):
     """Bad calibration set-up (the message names the parameter or curve)."""
 
 
-def default_bounds(name: str, value: float) -> tuple[float, float]:
-    """Calibration bounds of a parameter: its spec's ``fit_bounds``, else [value/10, value*10]
-    (sign-aware); effect parameters use their declared bounds."""
-    if name in _SPECS and _SPECS[name].fit_bounds is not None:
-        return _SPECS[name].fit_bounds
-    if value == 0:
-        return (-1.0, 1.0)
-    lo, hi = sorted((value / 10.0, value * 10.0))
-    return lo, hi
+def default_bounds(params: MaterialParameters, name: str, value: float | None = None) -> tuple[float, float]:
+    """Calibration bounds of parameter ``name`` of ``params`` (base or effect): its
+    :meth:`bcpmat.params.ParameterSpec.fit_range` at ``value`` (default: its value in ``params``)."""
+    try:
+        spec = params.spec(name)
+    except bcpmat.ParameterError as exc:
+        raise CalibrationError(str(exc)) from None
+    return spec.fit_range(params.all_values()[name] if value is None else value)
 
 
 # ----------------------------------------------------------------------------- evaluation
@@ -237,7 +235,7 @@ class Calibration:
         for name, value in allv.items():
             vary = name in self.free and name not in self.expr
             if vary:
-                lo, hi = self.bounds.get(name, self._effect_bounds(name) or default_bounds(name, value))
+                lo, hi = self.bounds.get(name) or default_bounds(self.start, name, value)
                 if not lo < hi:
                     raise CalibrationError(f"bounds of {name!r} must satisfy lo < hi, got ({lo}, {hi})")
                 value = min(max(value, lo), hi)
@@ -249,14 +247,6 @@ class Calibration:
                 raise CalibrationError(f"expr given for unknown parameter {name!r}")
             p[name].set(expr=e)
         return p
-
-    def _effect_bounds(self, name):
-        from bcpmat.effects import get_effect
-        for e in self.start.effects:
-            for ps in get_effect(e["name"]).parameters:
-                if ps.name == name:
-                    return (ps.lower, ps.upper)
-        return None
 
     def material_parameters(self, lmparams) -> MaterialParameters:
         vals = {k: lmparams[k].value for k in lmparams}

@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 import re
 
+from bcpmat.errors import InputError
+
 __all__ = ["register"]
 
 
@@ -47,12 +49,12 @@ def _pairs(items, what, conv):
     out = {}
     for it in items:
         if "=" not in it:
-            raise ValueError(f"{what} must look like NAME=VALUE, got {it!r}")
+            raise InputError(f"{what} must look like NAME=VALUE, got {it!r}")
         k, v = it.split("=", 1)
         try:
             out[k.strip()] = conv(v.strip())
         except ValueError:
-            raise ValueError(f"{what} {it!r}: cannot read the value {v!r}") from None
+            raise InputError(f"{what} {it!r}: cannot read the value {v!r}") from None
     return out
 
 
@@ -199,7 +201,7 @@ def _channels(text: str) -> tuple[int, ...]:
     try:
         return tuple(int(c) for c in text.split(","))
     except ValueError:
-        raise ValueError(f"channel list must look like '1,2', got {text!r}") from None
+        raise InputError(f"channel list must look like '1,2', got {text!r}") from None
 
 
 def _run_shpb(args) -> int:

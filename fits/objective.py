@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from bcpmat.errors import InputError
+
 __all__ = ["nmad", "rmse", "curve_residual", "set_score"]
 
 
@@ -26,7 +28,7 @@ def nmad(y, p, point_weight=None) -> float:
     w = _weights(y, point_weight)
     sw = w.sum()
     if not sw > 0:
-        raise ValueError("NMAD needs at least one point with positive weight")
+        raise InputError("NMAD needs at least one point with positive weight")
     num = np.sum(w * np.abs(y - p)) / sw
     den = max(np.sum(w * np.abs(y)) / sw, np.sum(w * np.abs(p)) / sw)
     return 100.0 * num / den if den > 0 else 0.0
@@ -44,7 +46,7 @@ def curve_residual(y, p, weight=1.0, point_weight=None) -> np.ndarray:
     w = _weights(y, point_weight)
     scale = np.sum(w * np.abs(y)) / w.sum()
     if not scale > 0:
-        raise ValueError("curve has no positive-weight stress: cannot scale its residual")
+        raise InputError("curve has no positive-weight stress: cannot scale its residual")
     return np.sqrt(weight / w.sum()) * np.sqrt(w) * (np.asarray(p, float) - y) / scale
 
 
@@ -53,5 +55,5 @@ def set_score(nmads, weights) -> float:
     nm = np.asarray(nmads, float)
     ws = np.asarray(weights, float)
     if not ws.sum() > 0:
-        raise ValueError("the curve weights of the set sum to zero")
+        raise InputError("the curve weights of the set sum to zero")
     return float(np.sum(ws * nm) / ws.sum())

@@ -7,9 +7,10 @@ Each curve is simulated on its own path (rate, temperature, thermal condition, m
 * ``uniaxial_strain``: lateral stretches held at 1;
 * ``shear``: simple shear at the nominal rate (``true_strain`` is the shear strain gamma).
 
-Thermal: ``isothermal``/``adiabatic`` as given; ``auto`` uses ``Curve.resolved_thermal()`` and, in the
-'partial' band between the two limits, the nearer limit (isothermal when the test lasts longer than
-the heat-diffusion time).  The ``partial_adiabatic`` effect models the transition itself.
+Thermal: ``isothermal``/``adiabatic`` as given; ``auto`` by the one rule of :mod:`bcpmat.thermal`
+(``Curve.resolved_thermal()``; in the 'partial' band between the two limits, the nearer limit:
+isothermal when the test lasts longer than the heat-diffusion time).  The ``partial_adiabatic``
+effect models the transition itself.
 """
 from __future__ import annotations
 
@@ -44,13 +45,9 @@ class CurveSimulation:
 
 
 def thermal_of(curve) -> bool:
-    """True for an adiabatic simulation of ``curve`` (see module docstring)."""
-    if curve.thermal in ("adiabatic", "isothermal"):
-        return curve.thermal == "adiabatic"
-    dec = curve.resolved_thermal()
-    if dec.regime == "partial":
-        return dec.ratio < 1.0
-    return dec.regime == "adiabatic"
+    """True for an adiabatic simulation of ``curve``: the one rule of :mod:`bcpmat.thermal`
+    (``ThermalDecision.adiabatic``: in the 'partial' band the nearer limit)."""
+    return curve.resolved_thermal().adiabatic
 
 
 def simulate_curve(material: Material, curve, n_steps: int = N_STEPS) -> CurveSimulation:

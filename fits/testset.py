@@ -29,6 +29,7 @@ from __future__ import annotations
 import csv
 import logging
 import math
+import re
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -38,6 +39,8 @@ import numpy as np
 import pandas as pd
 
 from bcpmat.errors import BcpError
+from bcpmat.thermal import (DEFAULT_SPECIMEN_LENGTH_M, DEFAULT_THERMAL_DIFFUSIVITY_M2_PER_S,  # noqa: F401
+                            THERMAL_OPTIONS, ThermalDecision, resolve_thermal)
 
 __all__ = [
     "TestSetError",
@@ -66,15 +69,11 @@ MANIFEST_NAME = "tests.csv"
 #: manifest columns that must be present (``weight`` and ``source`` are optional)
 MANIFEST_REQUIRED = ("test_id", "file", "mode", "strain_rate_1_per_s", "temperature_K", "thermal")
 MODES = ("compression", "tension", "uniaxial_strain", "shear")
-THERMAL_OPTIONS = ("isothermal", "adiabatic", "auto")
 #: sign of the stored magnitudes in the tension-positive convention
 MODE_SIGN = {"compression": -1.0, "tension": 1.0, "uniaxial_strain": -1.0, "shear": 1.0}
 #: largest admissible true-strain magnitude per mode (compression 5 is a stretch of 0.0067;
 #: shear is the shear strain gamma)
 MAX_TRUE_STRAIN = {"compression": 5.0, "tension": 5.0, "uniaxial_strain": 5.0, "shear": 20.0}
-#: defaults of :func:`resolve_thermal`: a 5 mm specimen, a typical polymer diffusivity
-DEFAULT_SPECIMEN_LENGTH_M = 5e-3
-DEFAULT_THERMAL_DIFFUSIVITY_M2_PER_S = 1e-7
 
 _MPA = 1e6
 
@@ -210,12 +209,10 @@ class Curve:
         return float(np.max(self.true_strain) / self.strain_rate_1_per_s)
 
     def resolved_thermal(self, **kwargs) -> "ThermalDecision":
-        """Thermal regime of this curve: ``thermal`` itself unless it is ``'auto'``, in which
-        case :func:`resolve_thermal` decides (keyword arguments are passed on)."""
-        if self.thermal != "auto":
-            return ThermalDecision(self.thermal, float("nan"), float("nan"), float("nan"),
-                                   "given in the manifest")
-        return resolve_thermal(duration_s=self.test_duration_s(), **kwargs)
+        """Thermal regime of this curve by the one rule :func:`bcpmat.thermal.resolve_thermal`:
+        ``thermal`` itself unless it is ``'auto'``, in which case the test duration decides
+        (keyword arguments are passed on)."""
+        return resolve_thermal(self.thermal, duration_s=self.test_duration_s(), **kwargs)
 
 
 @dataclass
@@ -247,21 +244,6 @@ class TestSet:
         return [c.test_id for c in self.curves]
 
 
-@dataclass(frozen=True)
-class ThermalDecision:
-    """Result of :func:`resolve_thermal`.
-
-    ``regime`` is 'isothermal', 'adiabatic' or 'partial' (neither limit holds; the caller must
-    decide, e.g. run both limits or a coupled model).  ``ratio = t_test / t_d``.
-    """
-
-    regime: str
-    t_test_s: float
-    t_diffusion_s: float
-    ratio: float
-    reason: str
-
-
 # --------------------------------------------------------------------------- conversions
 def eng_to_true(eng_strain, eng_stress, mode: str):
     """Engineering to true strain/stress magnitudes, incompressible material.
@@ -286,78 +268,32 @@ def eng_to_true(eng_strain, eng_stress, mode: str):
         return np.log1p(e), s * (1.0 + e)
     if mode in ("compression", "uniaxial_strain"):
         if np.any(e >= 1.0):
-            raise ValueError("engineering compressive strain must be < 1")
+            raise TestSetError("engineering compressive strain must be < 1")
         eps = -np.log1p(-e)
         return eps, (s * (1.0 - e) if mode == "compression" else s.copy())
-    raise ValueError(f"no engineering-to-true conversion for mode {mode!r}")
-
-
-def resolve_thermal(*, duration_s: float | None = None, strain: float | None = None,
-                    strain_rate_1_per_s: float | None = None,
-                    length_m: float = DEFAULT_SPECIMEN_LENGTH_M,
-                    diffusivity_m2_per_s: float = DEFAULT_THERMAL_DIFFUSIVITY_M2_PER_S,
-                    adiabatic_below: float = 0.1, isothermal_above: float = 10.0
-                    ) -> ThermalDecision:
-    """Decide isothermal vs adiabatic from test time vs heat-diffusion time.
-
-    .. math::  t_{test} = \\varepsilon / \\dot\\varepsilon, \\qquad t_d = L^2 / \\alpha
-
-    Rule: adiabatic if ``t_test < adiabatic_below * t_d``, isothermal if
-    ``t_test > isothermal_above * t_d``, otherwise 'partial'.
-
-    Parameters
-    ----------
-    duration_s : float, optional
-        Test duration [s]; if omitted, ``strain / strain_rate_1_per_s``.
-    strain, strain_rate_1_per_s : float, optional
-        Final strain magnitude [-] and rate [1/s].
-    length_m : float
-        Characteristic heat-path length L [m]. Default 5 mm (a typical specimen dimension).
-    diffusivity_m2_per_s : float
-        Thermal diffusivity alpha [m^2/s]. Default 1e-7 (typical of glassy polymers: PMMA
-        ~1.1e-7, PC ~1.4e-7, PS ~0.9e-7).
-    adiabatic_below, isothermal_above : float
-        Thresholds on ``t_test / t_d``.
-
-    With the defaults ``t_d = 250 s``: a Hopkinson test (~1e-4 s) is adiabatic, a 1e-3 1/s
-    test to strain 1 (1000 s) is 'partial' (ratio 4) and a 1e-4 1/s test to 1 is isothermal.
-    """
-    if duration_s is None:
-        if strain is None or strain_rate_1_per_s is None:
-            raise ValueError("give duration_s, or strain and strain_rate_1_per_s")
-        if not strain_rate_1_per_s > 0:
-            raise ValueError(f"strain_rate_1_per_s must be > 0, got {strain_rate_1_per_s}")
-        duration_s = abs(strain) / strain_rate_1_per_s
-    if not (length_m > 0 and diffusivity_m2_per_s > 0):
-        raise ValueError("length_m and diffusivity_m2_per_s must be > 0")
-    if not duration_s >= 0:
-        raise ValueError(f"duration_s must be >= 0, got {duration_s}")
-    t_d = length_m ** 2 / diffusivity_m2_per_s
-    ratio = duration_s / t_d
-    if ratio < adiabatic_below:
-        regime = "adiabatic"
-    elif ratio > isothermal_above:
-        regime = "isothermal"
-    else:
-        regime = "partial"
-    reason = (f"t_test = {duration_s:.3g} s, t_d = L^2/alpha = {t_d:.3g} s "
-              f"(L = {length_m:g} m, alpha = {diffusivity_m2_per_s:g} m^2/s), "
-              f"ratio {ratio:.3g}: adiabatic below {adiabatic_below:g}, "
-              f"isothermal above {isothermal_above:g}")
-    return ThermalDecision(regime, float(duration_s), float(t_d), float(ratio), reason)
+    raise TestSetError(f"no engineering-to-true conversion for mode {mode!r}")
 
 
 # --------------------------------------------------------------------------- reading helpers
 def _read_csv(path: Path) -> pd.DataFrame:
     if not path.is_file():
         raise TestSetError("file not found", file=path)
+    raw = path.read_bytes()
+    try:
+        raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:  # pandas and csv would raise it half-way through
+        raise TestSetError(f"not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset {exc.start}",
+                           file=path, row=raw[:exc.start].count(b"\n") + 1) from None
     try:
         df = pd.read_csv(path, skip_blank_lines=False, dtype=str, keep_default_na=False,
                          encoding="utf-8-sig")
     except pd.errors.EmptyDataError:
         raise TestSetError("file is empty", file=path) from None
     except pd.errors.ParserError as exc:
-        raise TestSetError(f"not a valid CSV file ({exc})", file=path) from None
+        text = " ".join(str(exc).split())  # one line
+        line = re.search(r"\bline (\d+)", text)
+        raise TestSetError(f"not a valid CSV file ({text})", file=path,
+                           row=int(line.group(1)) if line else None) from None
     with open(path, newline="", encoding="utf-8-sig") as fh:  # pandas renames duplicates
         header = [h.strip() for h in next(csv.reader(fh), [])]
     seen = set()

@@ -7,9 +7,12 @@ from __future__ import annotations
 
 import argparse
 
+from bcpmat.errors import InputError
+
+from .defaults import DEFAULT_FRICTION
+
 __all__ = ["register", "run_impact"]
 
-DEFAULT_FRICTION = 0.3  # keep equal to impact.models.DEFAULT_FRICTION (not imported: fast help)
 
 
 def register(subparsers) -> argparse.ArgumentParser:
@@ -81,7 +84,7 @@ def _substrate_spec(name: str):
         raise FileNotFoundError(f"substrate file {name!r} not found")
     spec = json.loads(path.read_text())
     if spec.get("kind") != "linear_elastic":
-        raise ValueError(f"{name}: substrate must be {{'kind': 'linear_elastic', ...}}")
+        raise InputError(f"{name}: substrate must be {{'kind': 'linear_elastic', ...}}")
     return spec
 
 
@@ -98,15 +101,15 @@ def run_impact(args) -> int:
     from .outputs import write_outputs  # noqa: PLC0415
 
     if not (args.velocity > 0 and np.isfinite(args.velocity)):
-        raise ValueError(f"--velocity must be positive, got {args.velocity}")
+        raise InputError(f"--velocity must be positive, got {args.velocity}")
     if not (args.diameter_um > 0):
-        raise ValueError(f"--diameter-um must be positive, got {args.diameter_um}")
+        raise InputError(f"--diameter-um must be positive, got {args.diameter_um}")
     if not (args.time_ns > 0):
-        raise ValueError(f"--time-ns must be positive, got {args.time_ns}")
+        raise InputError(f"--time-ns must be positive, got {args.time_ns}")
     if args.mesh_divisions < 8:
-        raise ValueError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
+        raise InputError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
     if args.friction < 0:
-        raise ValueError(f"--friction must be >= 0, got {args.friction}")
+        raise InputError(f"--friction must be >= 0, got {args.friction}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     ckpt = out / "checkpoint.npz"

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from bcpmat.errors import InputError
+
 __all__ = ["ContactPair", "contact_kernel", "tributary_areas", "contact_radius"]
 
 
@@ -63,11 +65,11 @@ class ContactPair:
         if self.master is not None:
             self.master = np.asarray(self.master, dtype=np.int64)
             if self.master.size < 2:
-                raise ValueError("a master surface needs at least 2 nodes")
+                raise InputError("a master surface needs at least 2 nodes")
         if self.friction < 0 or not np.isfinite(self.friction):
-            raise ValueError(f"friction coefficient must be >= 0, got {self.friction}")
+            raise InputError(f"friction coefficient must be >= 0, got {self.friction}")
         if not (0.0 < self.kappa <= 1.0):
-            raise ValueError(f"penalty scale kappa must be in (0, 1], got {self.kappa}")
+            raise InputError(f"penalty scale kappa must be in (0, 1], got {self.kappa}")
         ns = self.slave.size
         for name in ("ut", "gap", "fn", "ft", "tpar"):
             if getattr(self, name) is None:

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bcpmat.errors import InputError
+
 __all__ = [
     "Mesh",
     "sphere_mesh",
@@ -68,7 +70,7 @@ class Mesh:
 def _check_positive(name: str, value: float) -> float:
     value = float(value)
     if not np.isfinite(value) or value <= 0.0:
-        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+        raise InputError(f"{name} must be a positive finite number, got {value!r}")
     return value
 
 
@@ -149,7 +151,7 @@ def sphere_mesh(diameter: float, divisions: int = 60, center_z: float | None = N
     """
     diameter = _check_positive("particle diameter", diameter)
     if int(divisions) != divisions or divisions < 8:
-        raise ValueError(f"mesh divisions must be an integer >= 8, got {divisions!r}")
+        raise InputError(f"mesh divisions must be an integer >= 8, got {divisions!r}")
     divisions = int(divisions)
     R = 0.5 * diameter
     zc = R if center_z is None else float(center_z)
@@ -223,7 +225,7 @@ def graded_coordinates(fine_length: float, total_length: float, h: float,
     h = _check_positive("element size", h)
     total_length = _check_positive("block length", total_length)
     if growth < 1.0:
-        raise ValueError(f"growth ratio must be >= 1, got {growth}")
+        raise InputError(f"growth ratio must be >= 1, got {growth}")
     fine = min(fine_length, total_length)
     n_f = max(1, int(round(fine / h)))
     coords = np.arange(n_f + 1) * (fine / n_f)
@@ -304,7 +306,7 @@ def cylinder_mesh(radius: float, length: float, n_r: int, n_z: int, z0: float = 
     radius = _check_positive("bar radius", radius)
     length = _check_positive("bar length", length)
     if n_r < 1 or n_z < 1:
-        raise ValueError(f"bar mesh needs n_r, n_z >= 1, got {n_r}, {n_z}")
+        raise InputError(f"bar mesh needs n_r, n_z >= 1, got {n_r}, {n_z}")
     nodes, elements = block_mesh(np.linspace(0, radius, n_r + 1),
                                  z0 + np.linspace(0, length, n_z + 1))
     surface = np.arange(n_r + 1)

@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from bcpmat.errors import InputError
+
+from .defaults import DEFAULT_FRICTION
 from .materials import JohnsonCook, LinearElastic, ofhc_copper, silicon_table1
 from .mesh import cylinder_mesh, sphere_mesh, substrate_mesh
 from .solver import Body, ContactSpec, HourglassControl, Simulation
@@ -18,15 +21,12 @@ __all__ = [
     "DEFAULT_FRICTION",
 ]
 
-#: Coulomb coefficient used when none is given.  The paper does not state its value ("tangential
-#: penalty" in Abaqus general contact); 0.3 is a common polymer-on-silicon/glass choice.
-DEFAULT_FRICTION = 0.3
 
 
 def _check_velocity(velocity):
     v = float(velocity)
     if not np.isfinite(v) or v <= 0:
-        raise ValueError(f"impact velocity must be a positive number of m/s, got {velocity!r}")
+        raise InputError(f"impact velocity must be a positive number of m/s, got {velocity!r}")
     return v
 
 
@@ -48,7 +48,7 @@ def make_material(spec):
             return JohnsonCook(**d)
         if kind == "linear_elastic":
             return LinearElastic(**d)
-        raise ValueError(f"unknown material kind {kind!r}")
+        raise InputError(f"unknown material kind {kind!r}")
     if isinstance(spec, str):
         from .materials import BCPMaterial  # noqa: PLC0415
         return BCPMaterial(spec)
@@ -69,11 +69,11 @@ def from_config(config: dict) -> Simulation:
     cfg = dict(config)
     kind = cfg.pop("model", None)
     if kind != "particle_impact":
-        raise ValueError(f"cannot rebuild model kind {kind!r} from its config; pass a builder")
+        raise InputError(f"cannot rebuild model kind {kind!r} from its config; pass a builder")
     for key in ("material", "substrate"):
         spec = cfg.get(key)
         if isinstance(spec, dict) and spec.get("kind") == "object":
-            raise ValueError(f"the {key} was a Python object ({spec.get('name')}); pass a "
+            raise InputError(f"the {key} was a Python object ({spec.get('name')}); pass a "
                              "builder to resume()")
     cfg["substrate_size"] = tuple(cfg.get("substrate_size", (500e-6, 500e-6)))
     return particle_impact(**cfg)
@@ -98,7 +98,7 @@ def particle_impact(velocity, diameter=16.4e-6, divisions=60, material="table2",
         hourglass = HourglassControl(*hourglass)
     D = float(diameter)
     if not np.isfinite(D) or D <= 0:
-        raise ValueError(f"particle diameter must be positive, got {diameter!r}")
+        raise InputError(f"particle diameter must be positive, got {diameter!r}")
     config = {"model": "particle_impact", "velocity": v, "diameter": D, "divisions": divisions,
               "material": _spec(material), "substrate": _spec(substrate),
               "friction": friction, "substrate_size": list(substrate_size),

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from bcpmat.jsonable import to_jsonable
+from bcpmat.errors import InputError
 
 __all__ = [
     "write_history_csv",
@@ -241,7 +242,7 @@ def plot_strain_rate(sim, path, body="particle") -> Path:
     h = sim.history_arrays()
     key = f"{body}_mean_strain_rate_1_per_s"
     if key not in h:
-        raise ValueError(f"no strain-rate history for body {body!r} (elastic bodies have none)")
+        raise InputError(f"no strain-rate history for body {body!r} (elastic bodies have none)")
     rate = h[key]
     ok = rate > 0
     fig, ax = plt.subplots(1, 2, figsize=(9, 3.6), layout="constrained")

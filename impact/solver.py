@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from bcpmat.errors import BcpError
+from bcpmat.errors import BcpError, InputError
 
 from .contact import ContactPair, contact_kernel, contact_radius, tributary_areas
 from .element import (STATUS_INVERTED, compute_F, element_forces, element_forces_serial,
@@ -92,7 +92,7 @@ class HourglassControl:
 
     def __post_init__(self):
         if self.stiffness < 0 or self.viscous < 0:
-            raise ValueError("hourglass coefficients must be >= 0")
+            raise InputError("hourglass coefficients must be >= 0")
 
 
 class _Tuner:
@@ -165,11 +165,11 @@ class Simulation:
                  dt_safety=0.9, energy_tolerance=0.05, energy_action="warn", history_every=10,
                  parallel="auto", hourglass_tolerance=0.1, config=None):
         if not bodies:
-            raise ValueError("a simulation needs at least one body")
+            raise InputError("a simulation needs at least one body")
         if not (0 < dt_safety <= 1):
-            raise ValueError(f"dt_safety must be in (0, 1], got {dt_safety}")
+            raise InputError(f"dt_safety must be in (0, 1], got {dt_safety}")
         if energy_action not in ("warn", "raise"):
-            raise ValueError("energy_action must be 'warn' or 'raise'")
+            raise InputError("energy_action must be 'warn' or 'raise'")
         self.bodies = list(bodies)
         self.hourglass = hourglass or HourglassControl()
         self.bv_lin, self.bv_quad = map(float, bulk_viscosity)
@@ -193,7 +193,7 @@ class Simulation:
         names = set()
         for i, body in enumerate(self.bodies):
             if body.name in names:
-                raise ValueError(f"duplicate body name {body.name!r}")
+                raise InputError(f"duplicate body name {body.name!r}")
             names.add(body.name)
             m = body.mesh
             nodes.append(m.nodes)
@@ -247,7 +247,11 @@ class Simulation:
             self.lam_e[sl] = K - 2.0 * G / 3.0
             self.mu_e[sl] = G
             self.wave_speed[sl] = np.sqrt(M / mat.rho)
-            self.cp[sl] = getattr(mat, "cp", 1000.0)
+            cp = getattr(mat, "cp", None)
+            if cp is None or not (np.isfinite(cp) and cp > 0):
+                raise InputError(f"body {blk.body.name!r}: material {getattr(mat, 'name', type(mat).__name__)!r} "
+                                 f"needs a positive specific heat cp (J/(kg K)) for frictional heating, got {cp!r}")
+            self.cp[sl] = cp
         bb = np.sum(self.B0 ** 2, axis=(1, 2))
         self.hg_k = self.hourglass.stiffness * self.modulus * self.V0 * bb
         self.hg_c = self.hourglass.viscous * self.rho0 * self.wave_speed * self.V0 * np.sqrt(bb)
@@ -282,7 +286,7 @@ class Simulation:
         for i, b in enumerate(self.bodies):
             if b.name == name:
                 return i
-        raise ValueError(f"no body named {name!r}")
+        raise InputError(f"no body named {name!r}")
 
     def _setup_contacts(self, contacts):
         self.contacts = []
@@ -599,7 +603,7 @@ class Simulation:
         """
         t_end = float(t_end)
         if not np.isfinite(t_end) or t_end <= 0:
-            raise ValueError(f"end time must be positive, got {t_end!r}")
+            raise InputError(f"end time must be positive, got {t_end!r}")
         snaps = sorted(float(s) for s in snapshot_times if s > self.t)
         bar = None
         if progress:

@@ -7,6 +7,9 @@ test's linearised estimate.  ``cv_nmad`` is the cross-validated NMAD by whole te
 ``exact`` (default)
     ``fits.validation``-style leave-one-group-out: a real refit per group (started from the full fit,
     at most ``max_nfev`` iterations).
+A held-out curve the refitted model cannot run on gets no NMAD (NaN) and is listed in the result's
+``failed``: the confirmation counts it against the candidate (``fits.diagnostics.core``).
+
 ``linear``
     leave-one-group-out with the held-out refit approximated by one Gauss-Newton step from the full
     fit (the Jacobian of the fit; minimum-norm step, so parameters that only the held-out group
@@ -22,14 +25,18 @@ import numpy as np
 
 from bcpmat.params import MaterialParameters
 from fits.calibrate import Calibration, default_bounds
-from fits.diagnostics.problem import ModelEval, Problem
+from fits.diagnostics.problem import DiagnosisError, ModelEval, Problem
 from fits.objective import nmad, set_score
 
 __all__ = ["fit_model", "evaluate_model", "cv_nmad", "cv_groups"]
 
 
 def evaluate_model(P: Problem, name: str, params: MaterialParameters, free, bounds=None, fit_info=None) -> ModelEval:
+    """Predictions, residual and Jacobian of ``params`` on the problem; raises
+    :class:`~fits.diagnostics.problem.DiagnosisError` naming the curve when the model cannot run on one."""
     pred, errors = P.simulate(params)
+    if errors:
+        raise DiagnosisError(f"model {name!r} cannot run on " + "; ".join(f"curve {k}: {v}" for k, v in errors.items()))
     J = P.jacobian(params, free, pred, bounds=bounds)
     r = P.relres(pred)
     info = dict(fit_info or {})
@@ -38,16 +45,8 @@ def evaluate_model(P: Problem, name: str, params: MaterialParameters, free, boun
 
 
 def _bounds_of(params, free, extra=None):
-    allv = params.all_values()
-    b = {}
-    from bcpmat.effects import get_effect
-    eff_bounds = {}
-    for e in params.effects:
-        for ps in get_effect(e["name"]).parameters:
-            eff_bounds[ps.name] = (ps.lower, ps.upper)
-    for n in free:
-        b[n] = (extra or {}).get(n) or eff_bounds.get(n) or default_bounds(n, allv[n])
-    return b
+    """Bounds of the free parameters: ``extra`` where given, else each parameter's fit range."""
+    return {n: (extra or {}).get(n) or default_bounds(params, n) for n in free}
 
 
 def fit_model(P: Problem, name: str, start: MaterialParameters, free, bounds=None, max_nfev: int = 40) -> ModelEval:
@@ -72,6 +71,7 @@ def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max
     """Cross-validated NMAD [%] of model ``M`` (see module docstring): {cv_nmad, per_curve, groups}."""
     groups = cv_groups(P, by)
     heldout = np.full(len(P.curves), np.nan)
+    failed = {}
     if mode == "exact":
         from fits.testset import TestSet
         for label, ids in groups.items():
@@ -81,11 +81,14 @@ def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max
             sub = TestSet("cv", None, train)
             b = _bounds_of(M.params, M.free)
             res = Calibration(sub, M.params, M.free, bounds=b, n_steps=P.n_steps).fit("least_squares", max_nfev=max_nfev)
-            pred, _ = P.simulate(res.params)
+            pred, errs = P.simulate(res.params)
             for k in ids:
                 sl = P.slices[k]
                 c = P.curves[k]
-                heldout[k] = nmad(c.true_stress_Pa, pred[sl], c.point_weight) if np.all(np.isfinite(pred[sl])) else 100.0
+                if np.all(np.isfinite(pred[sl])):
+                    heldout[k] = nmad(c.true_stress_Pa, pred[sl], c.point_weight)
+                else:
+                    failed[c.test_id] = errs.get(c.test_id, "no prediction")
     else:
         # calibration metric: each curve counts by its weight, not by its number of points
         npts = np.array([max(np.sum((c.point_weight if c.point_weight is not None else np.ones(c.true_stress_Pa.size))), 1e-12)
@@ -113,9 +116,10 @@ def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max
             for k in ids:
                 sl = P.slices[k]
                 c = P.curves[k]
-                heldout[k] = nmad(c.true_stress_Pa, pred_g[sl], c.point_weight) if np.all(np.isfinite(pred_g[sl])) else 100.0
+                heldout[k] = nmad(c.true_stress_Pa, pred_g[sl], c.point_weight)
     ok = np.isfinite(heldout)
     w = np.array([max(c.weight, 1e-12) for c in P.curves])
     score = set_score(heldout[ok], w[ok]) if ok.any() else float("nan")
     return {"cv_nmad": score, "per_curve": {P.curves[k].test_id: float(heldout[k]) for k in range(len(P.curves))},
-            "groups": {k: [P.curves[i].test_id for i in v] for k, v in groups.items()}, "mode": mode}
+            "groups": {k: [P.curves[i].test_id for i in v] for k, v in groups.items()}, "mode": mode,
+            "failed": failed}

@@ -143,8 +143,9 @@ def _confirmation(P, base, cvb, M, cvm, th) -> dict:
     for label, ids in cvb["groups"].items():
         a = np.mean([cvm["per_curve"][t] for t in ids])
         b = np.mean([cvb["per_curve"][t] for t in ids])
-        if np.isfinite(a) and np.isfinite(b) and b > 0:
-            ratios.append(a / b)
+        if np.isfinite(b) and b > 0:
+            # a group the candidate cannot predict (its refit fails there) counts against it
+            ratios.append(a / b if np.isfinite(a) else math.inf)
     rss_b = whitened_rss(P, base.r)
     rss_m = whitened_rss(P, M.r)
     from scipy import stats
@@ -184,6 +185,9 @@ def _round(P, base, th, exclude, cv_mode, progress, refit_nfev, suggest=True, on
         cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th.get('cv_max_nfev', 100)))
         models[s.effect] = M
         conf[s.effect] = _confirmation(P, base, cvb, M, cvm, th)
+        if cvm["failed"]:
+            s.note = (s.note + "; " if s.note else "") + "held-out prediction failed on " + "; ".join(
+                f"{k}: {v}" for k, v in cvm["failed"].items())
     v = decide(scores, conf, lof, th)
     st = Step(base, cvb, scores, lof, conf, v, models)
     if suggest:
@@ -232,6 +236,9 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
     added = []
     cur = base
     notes = []
+    if steps[0].cv.get("failed"):
+        notes.append("the baseline's held-out refit could not predict " + "; ".join(
+            f"{k} ({v})" for k, v in steps[0].cv["failed"].items()) + ": those groups count against no candidate")
     for name in add:
         ent = _get_entry(name)
         if ent.is_active(cur.params):

@@ -20,10 +20,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 import bcpmat
+from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters
 from fits.simulate import SimulationError, simulate_curve
 
-__all__ = ["Problem", "ModelEval", "FEATURES"]
+__all__ = ["Problem", "ModelEval", "FEATURES", "DiagnosisError"]
+
+
+class DiagnosisError(BcpError, RuntimeError):
+    """The diagnosis cannot go on (a model that cannot run on a curve, ...); the message names it."""
 
 #: residual-atlas features: (column, label)
 FEATURES = (
@@ -119,15 +124,20 @@ class Problem:
         return (pred, errors, feats) if frames else (pred, errors)
 
     def relres(self, pred: np.ndarray) -> np.ndarray:
-        """Relative weighted residual r (see module docstring); failed points get 1.0 (100 %)."""
-        r = self.w * (pred - self.y) / self.scale
-        return np.where(np.isfinite(r), r, self.w * 1.0)
+        """Relative weighted residual r (see module docstring); NaN where ``pred`` is NaN (a curve the
+        model could not run: callers check, see :func:`fits.diagnostics.confirm.evaluate_model`)."""
+        return self.w * (pred - self.y) / self.scale
 
     def jacobian(self, params: MaterialParameters, free, base_pred=None, rel_step: float = 1e-3, bounds=None):
         """Forward-difference d pred / d theta_j [Pa per unit] for the free parameters (steps into the
-        feasible side of ``bounds``)."""
+        feasible side of ``bounds``; where the model cannot run one step away, the other side).
+
+        Raises :class:`DiagnosisError` naming the parameter and the curve when neither side runs:
+        a failed simulation is never turned into a zero sensitivity."""
         if base_pred is None:
-            base_pred, _ = self.simulate(params)
+            base_pred, errors = self.simulate(params)
+            if errors:
+                raise DiagnosisError(f"model {params.name!r} fails on " + "; ".join(f"{k}: {v}" for k, v in errors.items()))
         vals = params.all_values()
         J = np.zeros((self.n, len(free)))
         for j, name in enumerate(free):
@@ -135,8 +145,15 @@ class Problem:
             h = rel_step * max(abs(v), 1e-8)
             if bounds and name in bounds and v + h > bounds[name][1]:
                 h = -h
-            p2, _ = self.simulate(params.replace(**{name: v + h}))
-            J[:, j] = np.nan_to_num((p2 - base_pred) / h)
+            p2, err = self.simulate(params.replace(**{name: v + h}))
+            if err:
+                h = -h
+                p2, err2 = self.simulate(params.replace(**{name: v + h}))
+                if err2:
+                    raise DiagnosisError(
+                        f"sensitivity to {name} = {v:.6g} of model {params.name!r}: the model fails at "
+                        f"{name} = {v - h:.6g} and at {v + h:.6g} (" + "; ".join(f"{k}: {e}" for k, e in err2.items()) + ")")
+            J[:, j] = (p2 - base_pred) / h
         return J
 
     def nmad_table(self, pred):
@@ -145,7 +162,7 @@ class Problem:
         out = []
         for c, sl in zip(self.curves, self.slices):
             p = pred[sl]
-            out.append(nmad(c.true_stress_Pa, p, c.point_weight) if np.all(np.isfinite(p)) else 100.0)
+            out.append(nmad(c.true_stress_Pa, p, c.point_weight) if np.all(np.isfinite(p)) else float("nan"))
         return np.array(out)
 
     def set_nmad(self, pred) -> float:

@@ -156,9 +156,9 @@ def test_kernels_use_the_hashed_block_module(mat):
     """The generated kernels call the block kernel from its hashed copy (bcpmat.codegen), whose
     name changes with its source and the helpers it inlines, never from bcpmat/_kernel_block.py
     (numba's cache would not notice a change of the helpers there)."""
-    name = mat._mod.update_blocks.py_func.__module__
+    name = mat.compiled.update_blocks.py_func.__module__
     assert name == _BLOCK_MOD.__name__ and name.startswith("bcpmat_block_")
-    assert mat._mod.update_blocks is _BLOCK_MOD.update_blocks
+    assert mat.compiled.update_blocks is _BLOCK_MOD.update_blocks
 
 
 def test_outputs_may_be_the_inputs(mat):

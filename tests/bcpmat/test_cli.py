@@ -4,7 +4,7 @@ import time
 
 import pandas as pd
 
-from bcpmat.cli import main
+from bcp_cli import main
 
 
 def test_drive_uniaxial_writes_csv(tmp_path):
@@ -29,5 +29,5 @@ def test_user_error_is_one_line(tmp_path, capsys):
 
 def test_cli_starts_fast():
     t = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "bcpmat.cli", "--help"], check=True, capture_output=True)
+    subprocess.run([sys.executable, "-m", "bcp_cli", "--help"], check=True, capture_output=True)
     assert time.perf_counter() - t < 5.0  # the 2 s goal is measured by benchmarks/bench_bcpmat.py

@@ -97,7 +97,7 @@ def test_leave_one_rate_out(truth, noisy):
 
 def test_fit_outputs_and_cli(truth, noisy, tmp_path):
     from bcpmat.params import MaterialParameters
-    from bcpmat.cli import main
+    from bcp_cli import main
     from fits.testset import save_testset
 
     folder = tmp_path / "ts"

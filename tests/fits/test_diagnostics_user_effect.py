@@ -60,7 +60,7 @@ def test_cli_diagnose(crazing_set, tmp_path):
     save_testset(crazing_set, ts_dir)
     model = bcpmat.presets.table2().replace(tau_hat=14.6e6).to_json(tmp_path / "model.json")
     out = tmp_path / "diag"
-    cmd = [sys.executable, "-m", "bcpmat.cli", "diagnose", str(ts_dir), "--model", str(model), "--out", str(out),
+    cmd = [sys.executable, "-m", "bcp_cli", "diagnose", str(ts_dir), "--model", str(model), "--out", str(out),
            "--effects-file", str(EFFECT_FILE), "--candidates", "tension_crazing", "--add", "tension_crazing",
            "--free", *FREE, "--n-steps", str(NST), "--no-figures"]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=400)

@@ -3,7 +3,7 @@ import sys
 from pathlib import Path
 
 
-from bcpmat.cli import main
+from bcp_cli import main
 from fits.testset import load_testset
 
 REC = Path(__file__).resolve().parents[2] / "data" / "external" / "pmma_minikolsky_lanl_hoppybar"

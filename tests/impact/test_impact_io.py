@@ -113,7 +113,7 @@ def test_cli_register_only_builds_parser():
 
 
 def test_cli_run_and_resume(tmp_path, capsys):
-    from bcpmat.cli import main
+    from bcp_cli import main
     out = tmp_path / "run"
     spec = tmp_path / "steel.json"
     rc = main(["impact", "--velocity", "250", "--material", "copper", "--mesh-divisions", "12",
@@ -132,7 +132,7 @@ def test_cli_run_and_resume(tmp_path, capsys):
 
 
 def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
-    from bcpmat.cli import main
+    from bcp_cli import main
     rc = main(["impact", "--velocity", "-3", "--out", str(tmp_path)])
     assert rc == 1 and "--velocity must be positive" in capsys.readouterr().err
     rc = main(["impact", "--velocity", "300", "--material", "nope.json", "--out", str(tmp_path)])
