@@ -18,7 +18,9 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numba import njit
 
-__all__ = ["EnergyAccount", "advance_velocities", "N_FORCE_GROUPS", "GROUPS"]
+__all__ = ["EnergyAccount", "advance_velocities", "N_FORCE_GROUPS", "GROUPS", "IndependentEnergy",
+           "independent_energy", "stored_energy_density", "eight_chain_energy", "svk_energy",
+           "centroid_F", "full_F"]
 
 GROUPS = ("stress", "hourglass", "bulk_viscosity", "contact")
 N_FORCE_GROUPS = len(GROUPS)
@@ -115,3 +117,199 @@ def advance_velocities(x, x_prev, v_half, v_full, f, f_old, mass, fixed, dt_old,
         v_half[i, 0] = nvr
         v_half[i, 1] = nvz
     return bad
+
+
+# ----------------------------------------------------------------------------- independent check
+# The balance above integrates the work of the nodal forces, so it closes for any stress the
+# elements return: it cannot see a wrong stress.  The functions below compute the energy from
+# the fields alone (positions, full-step velocities, material state) with the materials' stored
+# energy functions, which are independent of the stress code: a stress that is not the derivative
+# of the stored energy makes this second balance fail.
+
+def _inverse_langevin(x):
+    """Inverse Langevin function y = L^-1(x) for 0 < x < 1 (NumPy, independent of bcpmat):
+    Cohen's Pade start, then Newton on L(y) = x (L concave: converges to round-off in <= 8)."""
+    x = np.asarray(x, dtype=float)
+    y = x * (3.0 - x * x) / (1.0 - x * x)
+    for _ in range(12):
+        small = y < 0.05
+        ys = np.where(small, 1.0, y)
+        y2 = y * y
+        L = np.where(small, y * (1 / 3 + y2 * (-1 / 45 + y2 * (2 / 945 + y2 * (-1 / 4725)))),
+                     1.0 / np.tanh(ys) - 1.0 / ys)
+        dL = np.where(small, 1 / 3 + y2 * (-1 / 15 + y2 * (2 / 189 + y2 * (-1 / 675))),
+                      1.0 / ys ** 2 - 1.0 / np.sinh(np.minimum(ys, 700.0)) ** 2)
+        step = (L - x) / dL
+        y = y - step
+        if np.all(np.abs(step) <= 1e-15 * np.abs(y)):
+            break
+    return y
+
+
+def _chain_energy(x):
+    """g(x) = x beta + ln(beta / sinh beta), beta = L^-1(x): the integral of L^-1 (dg/dx = beta)."""
+    b = _inverse_langevin(x)
+    # ln sinh b = b + ln(1 - exp(-2b)) - ln 2, stable for small and large b
+    return x * b + np.log(b) - b - np.log(-np.expm1(-2.0 * b)) + np.log(2.0)
+
+
+def eight_chain_energy(F, mu, lambda_L, kappa):
+    """Stored energy per reference volume (J/m^3) of an eight-chain network (paper eqs. 4/5)
+    for full deformation gradients F (N, 3, 3):
+
+        W = 3 mu lambda_L / L^-1(1/lambda_L) [g(lam / lambda_L) - g(1 / lambda_L)]
+            + kappa / 2 (J - 1)^2,
+        g(x) = x beta + ln(beta / sinh beta), beta = L^-1(x),  lam = sqrt(tr b* / 3),
+        b* = J^(-2/3) F F^T.
+
+    dW/dlam = 3 mu L^-1(lam/lambda_L) / L^-1(1/lambda_L), so the Kirchhoff stress
+    2 dW/dI1* dev(b*) = mu / lam L^-1(lam/lambda_L) / L^-1(1/lambda_L) dev(b*) is eq. 4/5's (with
+    the pressure kappa (J - 1)); mu is the small-strain shear modulus of the network."""
+    F = np.asarray(F, dtype=float)
+    J = np.linalg.det(F)
+    I1 = np.einsum("nij,nij->n", F, F) * J ** (-2.0 / 3.0)
+    lam = np.sqrt(I1 / 3.0)
+    x0 = 1.0 / lambda_L
+    c = 3.0 * mu * lambda_L / _inverse_langevin(np.array([x0]))[0]
+    return c * (_chain_energy(lam / lambda_L) - _chain_energy(np.array([x0]))[0]) \
+        + 0.5 * kappa * (J - 1.0) ** 2
+
+
+def svk_energy(F, lam, mu):
+    """St Venant-Kirchhoff stored energy lam/2 (tr E)^2 + mu E:E per reference volume (J/m^3),
+    E = (F^T F - I)/2, for full deformation gradients F (N, 3, 3)."""
+    F = np.asarray(F, dtype=float)
+    E = 0.5 * (np.einsum("nki,nkj->nij", F, F) - np.eye(3))
+    trE = np.einsum("nii->n", E)
+    return 0.5 * lam * trE ** 2 + mu * np.einsum("nij,nij->n", E, E)
+
+
+def full_F(F5):
+    """(N, 5) compact axisymmetric [F_rr, F_rz, F_zr, F_zz, F_tt] -> (N, 3, 3), order (r, z, t)."""
+    F5 = np.asarray(F5, dtype=float)
+    F = np.zeros((F5.shape[0], 3, 3))
+    F[:, 0, 0], F[:, 0, 1], F[:, 1, 0], F[:, 1, 1], F[:, 2, 2] = F5.T
+    return F
+
+
+def centroid_F(X, x, conn, B0):
+    """Compact F5 at the element centroids from the nodal positions (NumPy, independent of the
+    element kernels): F_ij = sum_I x_iI dN_I/dX_j (B0, reference), F_tt = r_c / R_c."""
+    xe = x[conn]                                  # (ne, 4, 2)
+    F5 = np.empty((conn.shape[0], 5))
+    F5[:, 0] = np.einsum("ei,ei->e", xe[:, :, 0], B0[:, 0])
+    F5[:, 1] = np.einsum("ei,ei->e", xe[:, :, 0], B0[:, 1])
+    F5[:, 2] = np.einsum("ei,ei->e", xe[:, :, 1], B0[:, 0])
+    F5[:, 3] = np.einsum("ei,ei->e", xe[:, :, 1], B0[:, 1])
+    F5[:, 4] = xe[:, :, 0].mean(1) / X[conn][:, :, 0].mean(1)
+    return F5
+
+
+def stored_energy_density(material, F5, state):
+    """Recoverable (elastic) energy per reference volume (J/m^3) of ``material`` at the compact
+    deformation gradients F5 (N, 5) with its state rows ``state`` (N, n_state).
+
+    * ``LinearElastic`` (and anything with ``lam``/``mu`` and ``fused``): :func:`svk_energy`;
+    * ``BCPMaterial`` (base model, no effects): network N on F plus network I on
+      Fe = F Fp^-1 (:func:`eight_chain_energy`), Fp from the state columns ``Fp_11`` .. ``Fp_33``
+      (``bcpmat.material.STATE_NAMES``), moduli from the material's ``params``.
+
+    Other materials raise ``TypeError`` (no stored-energy function is implemented for them)."""
+    F = full_F(F5)
+    params = getattr(material, "params", None)
+    if params is not None and hasattr(params, "values"):
+        if getattr(params, "effects", None):
+            raise TypeError(f"no stored-energy function for bcpmat effects "
+                            f"({', '.join(e['name'] for e in params.effects)})")
+        from bcpmat.material import STATE_NAMES  # noqa: PLC0415
+        v = params.values
+        cols = [STATE_NAMES.index(f"Fp_{i}{j}") for i in (1, 2, 3) for j in (1, 2, 3)]
+        Fp = np.asarray(state)[:, cols].reshape(-1, 3, 3)
+        Fe = F @ np.linalg.inv(Fp)
+        return (eight_chain_energy(F, v["mu_N"], v["lambda_L_N"], v["kappa_N"])
+                + eight_chain_energy(Fe, v["mu_I"], v["lambda_L_I"], v["kappa_I"]))
+    if getattr(material, "fused", False) and hasattr(material, "lam") and hasattr(material, "mu"):
+        return svk_energy(F, material.lam, material.mu)
+    raise TypeError(f"no stored-energy function for material "
+                    f"{getattr(material, 'name', type(material).__name__)!r}")
+
+
+@dataclass
+class IndependentEnergy:
+    """Energies in J from the fields (see :func:`independent_energy`)."""
+
+    kinetic: float
+    elastic: float
+    plastic: float
+    frictional: float
+    hourglass: float
+    bulk_viscosity: float
+    contact_stored: float
+    initial: float
+    elastic_by_body: dict
+
+    @property
+    def total(self) -> float:
+        return (self.kinetic + self.elastic + self.plastic + self.frictional + self.hourglass
+                + self.bulk_viscosity + self.contact_stored)
+
+    @property
+    def closure_error(self) -> float:
+        """(E_total - E_0) / E_0 (-)."""
+        return (self.total - self.initial) / self.initial
+
+    def as_dict(self) -> dict:
+        d = asdict(self)
+        d.update(total=self.total, closure_error=self.closure_error)
+        return d
+
+
+def independent_energy(sim, materials=None) -> IndependentEnergy:
+    """Energy of a :class:`~impact.solver.Simulation` from its current fields, independent of
+    the work integrals of :class:`EnergyAccount`:
+
+    * kinetic: lumped masses (rho0 V0 / 4 per node, from the materials' densities) and the
+      full-step velocities ``sim.v_full``;
+    * elastic: :func:`stored_energy_density` of each element's centroid F (:func:`centroid_F`,
+      from the positions) and state, times its reference volume;
+    * plastic: ``sim.plastic_work`` (the material kernels' dissipation, accumulated);
+    * frictional: ``sim.friction_work`` (the contact kernel's mu f_n |slip|);
+    * hourglass: stiffness form k (q_r^2 + q_z^2) / 2 with q = gamma . x; with viscous hourglass
+      control its dissipation (not a field) is added from the solver's work integral;
+    * bulk viscosity: the solver's work integral (a dissipation, not a field);
+    * contact stored: the penalty and stick springs of the touching slaves,
+      (k_n g^2 + f_t^2 / k_n) / 2 with k_n = f_n / (-g);
+
+    against the initial kinetic energy ``sim.E0``.  ``materials`` ({body name: material})
+    evaluates the stored energy of a body with another material than the run (negative
+    controls: a wrong stress must show up as a closure error)."""
+    materials = materials or {}
+    mass = np.zeros(sim.n_nodes)
+    rho = np.empty(sim.n_elem)
+    for blk in sim.blocks:
+        rho[blk.e0:blk.e1] = blk.material.rho
+    np.add.at(mass, sim.conn, (0.25 * rho * sim.V0)[:, None])
+    ke = 0.5 * float(np.sum(mass[:, None] * sim.v_full ** 2))
+    F5 = centroid_F(sim.X, sim.x, sim.conn, sim.B0)
+    by_body = {}
+    for blk in sim.blocks:
+        mat = materials.get(blk.body.name, blk.material)
+        sl = slice(blk.e0, blk.e1)
+        w = stored_energy_density(mat, F5[sl], blk.state)
+        by_body[blk.body.name] = float(np.sum(w * sim.V0[sl]))
+    q = np.einsum("ei,eid->ed", sim.gamma, sim.x[sim.conn])
+    hg = 0.5 * float(np.sum(sim.hg_k * np.sum(q ** 2, axis=1)))
+    if np.any(sim.hg_c > 0):
+        # viscous hourglass work = total hourglass work - stored part (not a field)
+        hg = float(-sim.work[1])
+    cs = 0.0
+    for pair in sim.contacts:
+        on = (pair.fn > 0) & (pair.gap < 0)
+        if np.any(on):
+            fn, g, ft = pair.fn[on], -pair.gap[on], pair.ft[on]
+            cs += 0.5 * float(np.sum(fn * g + ft ** 2 * g / fn))
+    return IndependentEnergy(kinetic=ke, elastic=sum(by_body.values()),
+                             plastic=float(sim.plastic_work.sum()),
+                             frictional=float(sim.friction_work), hourglass=hg,
+                             bulk_viscosity=float(-sim.work[2]), contact_stored=cs,
+                             initial=float(sim.E0), elastic_by_body=by_body)
