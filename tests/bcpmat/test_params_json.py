@@ -33,3 +33,62 @@ def test_kernel_vector_layout(table2):
     from bcpmat.langevin import langevin
     assert langevin(v[len(BASE_NAMES) + 1]) == pytest.approx(1 / table2.lambda_L_I, rel=1e-12)
     assert langevin(v[len(BASE_NAMES) + 2]) == pytest.approx(1 / table2.lambda_L_N, rel=1e-12)
+
+
+@pytest.mark.parametrize("unit, match", [
+    ("Mpa", "unit 'Mpa' is not a unit of 'Pa'.*did you mean 'MPa'"),
+    ("psi", "unit 'psi' is not a unit of 'Pa'"),
+    ("K", "unit 'K' is not a unit of 'Pa'"),
+    (3, "unit 3 is not a unit of 'Pa'"),
+])
+def test_unknown_or_wrong_dimension_unit_is_an_error(table2, unit, match):
+    d = table2.to_dict()
+    d["parameters"]["mu_I"] = {"value": 1148, "unit": unit}
+    with pytest.raises(bcpmat.ParameterError, match=match) as e:
+        MaterialParameters.from_dict(d, where="p.json: ")
+    assert "p.json: parameter 'mu_I'" in str(e.value)
+
+
+@pytest.mark.parametrize("name, raw, value", [
+    ("mu_I", {"value": 1.148, "unit": "GPa"}, 1.148e9),
+    ("kappa_N", {"value": 246000, "unit": "kPa"}, 2.46e8),
+    ("rho", {"value": 1.0, "unit": "g/cm^3"}, 1000.0),
+    ("cp", {"value": 1350, "unit": "J/(kg K)"}, 1350.0),
+    ("theta0", {"value": 293, "unit": "K"}, 293.0),
+    ("m", {"value": 5.29, "unit": "-"}, 5.29),
+    ("gdot0", {"value": 1.0, "unit": "1/s"}, 1.0),
+])
+def test_units_of_the_same_dimension_convert(table2, name, raw, value):
+    d = table2.to_dict()
+    d["parameters"][name] = raw
+    assert MaterialParameters.from_dict(d).values[name] == pytest.approx(value, rel=1e-15)
+
+
+def test_other_dimensions_are_rejected(table2):
+    d = table2.to_dict()
+    d["parameters"]["theta0"] = {"value": 20, "unit": "C"}       # no silent Celsius
+    with pytest.raises(bcpmat.ParameterError, match="theta0.*unit 'C' is not a unit of 'K'"):
+        MaterialParameters.from_dict(d)
+    d = table2.to_dict()
+    d["parameters"]["rho"] = {"value": 1000, "unit": "MPa"}
+    with pytest.raises(bcpmat.ParameterError, match="rho.*not a unit of 'kg/m\\^3'"):
+        MaterialParameters.from_dict(d)
+
+
+def test_effect_parameter_units(table2):
+    d = table2.with_effect("pressure_dependent_flow", alpha_p=0.5).to_dict()
+    d["effects"][0]["parameters"]["alpha_p"] = {"value": 0.5, "unit": "1/(100 MPa)"}
+    assert MaterialParameters.from_dict(d).all_values()["alpha_p"] == 0.5
+    d["effects"][0]["parameters"]["alpha_p"] = {"value": 0.5, "unit": "1/MPa"}
+    with pytest.raises(bcpmat.ParameterError, match="effect 'pressure_dependent_flow'.*alpha_p.*'1/MPa'"):
+        MaterialParameters.from_dict(d)
+    d["effects"] = [{"name": "no_such_effect"}]
+    with pytest.raises(bcpmat.ParameterError, match="unknown effect 'no_such_effect'"):
+        MaterialParameters.from_dict(d)
+
+
+def test_unknown_parameter_name_in_file(table2):
+    d = table2.to_dict()
+    d["parameters"]["mu_1"] = 1.0
+    with pytest.raises(bcpmat.ParameterError, match="unknown parameter 'mu_1'"):
+        MaterialParameters.from_dict(d)
