@@ -1,6 +1,9 @@
 """Independent principal-stretch re-derivation of uniaxial stress (scipy solve_ivp + brentq),
-compared with the compiled driver for the Table 2 preset: stress within 0.5 % after yield,
-temperature within 0.5 K.
+compared with the compiled driver for the Table 2 preset (uniaxial compression to true strain
+1, adiabatic), with 1000 and 2000 increments: the largest relative stress difference after
+yield (strain >= 0.1) and temperature difference, each within about 2x of what it measures
+(the docs/constitutive.md table quotes these numbers; the error halves with the increment, the
+integration being first order).
 
 The reference integrates y = (ln lambda_p, theta) with Radau:
   F = diag(l1, l2, l2), l1 = exp(-rate t); Fp = diag(lp, lp^-1/2, lp^-1/2); Fe = F Fp^-1;
@@ -59,13 +62,32 @@ def _reference(v, ref, rate, strain=1.0, theta0=293.0):
     return np.array(out)
 
 
-@pytest.mark.parametrize("rate", [1e-3, 1e3, 5e3, 1e5])
+# rate (1/s): final temperature of the reference (K) and, per number of increments, the
+# tolerances (relative stress, temperature K); measured (docs/constitutive.md):
+#   1e-3: 295.33 K; 1000: 2.7e-6, 0.0009 K; 2000: 1.4e-6, 0.0004 K
+#   1e3:  323.23 K; 1000: 6.3e-5, 0.0126 K; 2000: 3.2e-5, 0.0063 K
+#   5e3:  333.25 K; 1000: 9.5e-5, 0.0173 K; 2000: 4.8e-5, 0.0087 K
+#   1e5:  360.51 K; 1000: 5.3e-4, 0.0315 K; 2000: 2.6e-4, 0.0158 K
+CASES = {1e-3: (295.33, {1000: (6e-6, 0.002), 2000: (3e-6, 0.001)}),
+         1e3: (323.23, {1000: (1.2e-4, 0.025), 2000: (6e-5, 0.012)}),
+         5e3: (333.25, {1000: (1.8e-4, 0.035), 2000: (9e-5, 0.018)}),
+         1e5: (360.51, {1000: (1.0e-3, 0.06), 2000: (5e-4, 0.03)})}
+
+
+@pytest.mark.parametrize("rate", sorted(CASES))
 def test_uniaxial_stress_matches_independent_ivp(mat, table2, ref, rate):
     r = _reference(table2.values, ref, rate)
-    df = drivers.uniaxial_stress(mat, rate, 1.0, n_steps=2000, thermal="adiabatic")
-    s = np.interp(r[:, 0], df["true_strain_mag"], df["true_stress_MPa_mag"])
-    th = np.interp(r[:, 0], df["true_strain_mag"], df["temperature_K"])
-    after_yield = r[:, 0] >= 0.1
-    rel = np.abs(s - r[:, 1])[after_yield] / r[after_yield, 1]
-    assert rel.max() < 0.005, rel.max()
-    assert np.max(np.abs(th - r[:, 2])) < 0.5
+    T_final, tolerances = CASES[rate]
+    assert r[-1, 2] == pytest.approx(T_final, abs=0.02)
+    errors = {}
+    for n_steps, (tol_s, tol_T) in tolerances.items():
+        df = drivers.uniaxial_stress(mat, rate, 1.0, n_steps=n_steps, thermal="adiabatic")
+        s = np.interp(r[:, 0], df["true_strain_mag"], df["true_stress_MPa_mag"])
+        th = np.interp(r[:, 0], df["true_strain_mag"], df["temperature_K"])
+        after_yield = r[:, 0] >= 0.1
+        rel = np.abs(s - r[:, 1])[after_yield] / r[after_yield, 1]
+        errors[n_steps] = rel.max()
+        assert rel.max() < tol_s, (n_steps, rel.max())
+        assert np.max(np.abs(th - r[:, 2])) < tol_T, (n_steps, np.max(np.abs(th - r[:, 2])))
+    # first order: twice the increments, half the difference (measured ratios 1.93-2.07)
+    assert 1.7 < errors[1000] / errors[2000] < 2.3

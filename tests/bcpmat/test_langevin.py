@@ -18,11 +18,12 @@ def test_langevin_series_matches_closed_form():
     assert np.allclose(langevin(y), closed, rtol=1e-12, atol=0)
 
 
-def test_exact_inverse_is_exact_to_1e_10():
+def test_exact_inverse_is_exact_to_1e_12():
+    """Measured 3.5e-13 on this grid (docs/constitutive.md quotes < 4e-13)."""
     x, y = _reference_grid()
     keep = x < 0.99
     yi = inverse_langevin(x[keep])
-    assert np.max(np.abs(yi - y[keep]) / y[keep]) < 1e-10
+    assert np.max(np.abs(yi - y[keep]) / y[keep]) < 1e-12
 
 
 @pytest.mark.parametrize("method", sorted(DOCUMENTED))

@@ -1,14 +1,13 @@
 """BCP particle (bcpmat Table 2 preset, same compiled kernel as the drivers) on the Table 1
 silicon substrate at 300 m/s, coarse mesh: energy account, plastic dissipation and heating
-(eq. 11), friction heat shared by the bodies (eq. 20), outcome measures; mesh convergence (slow)."""
+(eq. 11), friction heat shared by the bodies (eq. 20), outcome measures; mesh convergence."""
 import numpy as np
 import pytest
 
-bcpmat = pytest.importorskip("bcpmat")
-
-from impact.materials import BCPMaterial, LinearElastic  # noqa: E402
-from impact.metrics import impact_summary  # noqa: E402
-from impact.models import particle_impact, sphere_on_wall  # noqa: E402
+import bcpmat  # noqa: F401  (a broken bcpmat must fail these tests, not skip them)
+from impact.materials import BCPMaterial, LinearElastic
+from impact.metrics import impact_summary
+from impact.models import particle_impact, sphere_on_wall
 
 
 @pytest.fixture(scope="module")
@@ -21,13 +20,16 @@ def bcp300():
 def test_bcp_energy_account_closes(bcp300):
     sim, s = bcp300
     en = s["energy"]
-    assert s["max_abs_energy_balance_error"] < 0.01
+    assert s["max_abs_energy_balance_error"] < 5e-4                 # measured 2.3e-4
     # the kinetic energy of the particle went into plastic work, elastic waves and rebound
-    assert 0.5 < en["plastic"] / en["initial"] < 0.98
-    assert en["hourglass"] < 0.02 * en["initial"]
-    assert en["bulk_viscosity"] < 0.05 * en["initial"]
+    assert 0.5 < en["plastic"] / en["initial"] < 0.98               # measured 0.820
+    assert en["hourglass"] < 1.5e-3 * en["initial"]                 # measured 6.6e-4
+    assert en["bulk_viscosity"] < 0.02 * en["initial"]              # measured 9.3e-3
     assert en["frictional"] > 0
-    assert abs(en["contact_stored"]) < 1e-3 * en["initial"]     # separated: springs empty
+    # separated, so the springs are empty (the field value is 0, test_impact_energy_independent);
+    # what remains is contact work held neither by the springs nor by the friction measure
+    # mu f_n |slip| (first order in h): measured 8.5e-4
+    assert abs(en["contact_stored"]) < 1.5e-3 * en["initial"]
 
 
 def test_bcp_adiabatic_heating_matches_plastic_work(bcp300):
@@ -114,14 +116,15 @@ def convergence_runs():
     return out
 
 
-@pytest.mark.slow
 def test_mesh_convergence_bcp_300(convergence_runs):
-    """D_p/30, /45, /60 at 300 m/s (numbers in docs/impact.md): COR within 2 %, D_c within 3 %
-    across the three meshes, and every run physical and energy-consistent."""
+    """D_p/30, /45, /60 at 300 m/s, 60 ns (the configuration of ``bench_impact.py --study
+    convergence``, whose table docs/impact.md quotes from benchmarks/results/
+    impact_convergence.json).  Measured: COR spread 1.29 %, D_c spread 1.19 %, COR changes
+    0.0026 then 0.0014, energy balance errors 1.2e-4 / 1.1e-4 / 6.7e-5.  Runs in ~7 s."""
     cor = np.array([convergence_runs[d]["coefficient_of_restitution"] for d in (30, 45, 60)])
     dc = np.array([convergence_runs[d]["contact_diameter_m"] for d in (30, 45, 60)])
     assert np.ptp(cor) / cor[-1] < 0.02
-    assert np.ptp(dc) / dc[-1] < 0.03
-    assert abs(cor[2] - cor[1]) < abs(cor[1] - cor[0])      # converging
+    assert np.ptp(dc) / dc[-1] < 0.02
+    assert abs(cor[2] - cor[1]) < 0.75 * abs(cor[1] - cor[0])      # converging (ratio 0.54)
     for s in convergence_runs.values():
-        assert s["separated"] and s["max_abs_energy_balance_error"] < 0.01
+        assert s["separated"] and s["max_abs_energy_balance_error"] < 3e-4

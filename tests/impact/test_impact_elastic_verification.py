@@ -1,5 +1,9 @@
 """Elastic verification: Hertz impact of a sphere on a rigid plane, 1-D bar on a rigid wall
-(contact time 2L/c, rebound speed), energy conservation with deformable-deformable contact."""
+(contact time 2L/c, rebound speed), energy conservation with deformable-deformable contact.
+
+Tolerances are a small factor (1.3-3x) above the values these configurations measure, which
+docs/impact.md quotes (Verification); the study tables there come from
+``benchmarks/bench_impact.py --study hertz|bar`` (benchmarks/results/impact_hertz.json, ...)."""
 import numpy as np
 import pytest
 from scipy.integrate import quad
@@ -34,21 +38,26 @@ def hertz_run():
 
 
 def test_hertz_contact_time_force_radius(hertz_run):
+    """Rigid plane, D/80, delta/R = 0.01; measured: contact time +0.32 %, peak force +1.66 %,
+    contact radius +3.82 % (systematically above Hertz, see docs)."""
     sim, s, (tc, Fmax, amax), v = hertz_run
     assert s["separated"]
-    assert s["contact_time_s"] == pytest.approx(tc, rel=0.05)
-    assert s["peak_contact_force_N"] == pytest.approx(Fmax, rel=0.05)
-    assert s["contact_diameter_m"] / 2 == pytest.approx(amax, rel=0.05)
+    assert s["contact_time_s"] == pytest.approx(tc, rel=0.01)
+    assert s["peak_contact_force_N"] == pytest.approx(Fmax, rel=0.025)
+    assert 0.0 < s["contact_diameter_m"] / 2 / amax - 1 < 0.05
 
 
 def test_hertz_restitution_and_energy(hertz_run):
+    """Measured: COR 0.9994, max energy balance error 1.9e-6."""
     sim, s, _, v = hertz_run
-    assert s["coefficient_of_restitution"] > 0.97
-    assert s["max_abs_energy_balance_error"] < 0.01
+    assert 1 - s["coefficient_of_restitution"] < 1.5e-3
+    assert s["max_abs_energy_balance_error"] < 5e-6
     assert s["plastic_dissipation_J"] == 0.0
 
 
 def test_elastic_bar_contact_lasts_2L_over_c():
+    """n_z = 160; measured: contact time 2L/c + 1.47 %, rebound speed -1.07 %, peak force
+    rho c v A -0.07 %, energy error 2.2e-4."""
     L, a = 10e-3, 0.5e-3
     Eb, rho = 200e9, 8000.0
     mat = LinearElastic(E=Eb, nu=0.0, rho=rho)          # nu = 0: 1-D bar, c = sqrt(E/rho)
@@ -60,27 +69,30 @@ def test_elastic_bar_contact_lasts_2L_over_c():
     assert s["contact_time_s"] == pytest.approx(2 * L / c, rel=0.03)
     assert s["rebound_velocity_m_per_s"] == pytest.approx(10.0, rel=0.02)
     # peak force of the 1-D solution: rho c v A
-    assert s["peak_contact_force_N"] == pytest.approx(rho * c * 10.0 * np.pi * a ** 2, rel=0.05)
-    assert s["max_abs_energy_balance_error"] < 0.01
+    assert s["peak_contact_force_N"] == pytest.approx(rho * c * 10.0 * np.pi * a ** 2, rel=0.002)
+    assert s["max_abs_energy_balance_error"] < 5e-4
 
 
 def test_energy_conservation_elastic_sphere_on_elastic_substrate():
-    """Deformable-deformable penalty contact, all elastic: total energy drift < 1 %."""
+    """Deformable-deformable penalty contact, all elastic: measured energy balance error
+    1.0e-4, hourglass energy 0.16 % of the total."""
     steel = {"kind": "linear_elastic", "E": E, "nu": NU, "rho": RHO}
     sim = particle_impact(30.0, divisions=20, material=steel, friction=0.0,
                           substrate_size=(40e-6, 40e-6), growth=1.25, history_every=5)
     sim.run(12e-9)
     s = impact_summary(sim)
     assert s["peak_contact_force_N"] > 0
-    assert s["max_abs_energy_balance_error"] < 0.01
+    assert s["max_abs_energy_balance_error"] < 3e-4
     en = s["energy"]
     assert en["plastic"] == 0.0 and en["frictional"] == 0.0
-    assert en["hourglass"] < 0.01 * en["total"]
+    assert en["hourglass"] < 0.004 * en["total"]
 
 
 def test_hertz_sphere_on_elastic_silicon_substrate():
     """Deformable-deformable contact: steel sphere on the Table 1 silicon block, Hertz with
-    1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2 (the 500 µm block acts as a half-space)."""
+    1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2 (the 500 µm block acts as a half-space).  D/60,
+    delta/R = 0.01; measured: contact time +2.38 %, peak force -1.08 %, contact radius +2.60 %,
+    COR 0.9910 (a little energy leaves as elastic waves), energy error 5.6e-7."""
     E2, nu2 = 73.1e9, 0.17
     R = D / 2
     Estar = 1 / ((1 - NU ** 2) / E + (1 - nu2 ** 2) / E2)
@@ -92,8 +104,8 @@ def test_hertz_sphere_on_elastic_silicon_substrate():
     sim.run(1.3 * tc)
     s = impact_summary(sim)
     assert s["separated"]
-    assert s["contact_time_s"] == pytest.approx(tc, rel=0.05)
-    assert s["peak_contact_force_N"] == pytest.approx(Fmax, rel=0.05)
-    assert s["contact_diameter_m"] / 2 == pytest.approx(amax, rel=0.05)
-    assert s["coefficient_of_restitution"] > 0.97        # a little energy leaves as waves
-    assert s["max_abs_energy_balance_error"] < 0.01
+    assert s["contact_time_s"] == pytest.approx(tc, rel=0.035)
+    assert s["peak_contact_force_N"] == pytest.approx(Fmax, rel=0.02)
+    assert s["contact_diameter_m"] / 2 == pytest.approx(amax, rel=0.04)
+    assert 0.985 < s["coefficient_of_restitution"] < 1.0
+    assert s["max_abs_energy_balance_error"] < 1.5e-6

@@ -36,17 +36,29 @@ def lengths():
     return df
 
 
-@pytest.mark.parametrize("v", [153, 183, 210])
-def test_taylor_final_length_within_3_percent(lengths, v):
+# v: tolerances of |error of Lf| and |error of the shortening L0 - Lf|, ~1.5x what the 8x50
+# mesh measures (docs/impact.md, benchmarks/results/impact_taylor.json):
+# 153 m/s -2.00 % / +7.11 %, 183 m/s -2.44 % / +6.14 %, 210 m/s -0.70 % / +1.27 %
+TOLERANCE = {153: (0.03, 0.10), 183: (0.035, 0.09), 210: (0.012, 0.02)}
+
+
+@pytest.mark.parametrize("v", sorted(TOLERANCE))
+def test_taylor_final_length_and_shortening(lengths, v):
+    """Final length Lf and, the sharper measure, the shortening L0 - Lf (a 2.5 % error of Lf
+    is a 6 % error of the shortening) against Wilkins-Guinan; energy balance (measured
+    2.0-2.3e-4) and plastic fraction of the impact energy (measured 0.983)."""
     row = lengths.loc[lengths["velocity_m_per_s"] == v].iloc[0]
     sim = run_taylor(float(v))
     Lf = (sim.x[:, 1].max() - sim.x[:, 1].min()) * 1e3
-    assert Lf == pytest.approx(row["Lf_mm"], rel=0.03)
+    L0 = float(row["L0_mm"])
+    tol_lf, tol_short = TOLERANCE[v]
+    assert abs(Lf / row["Lf_mm"] - 1) < tol_lf
+    assert abs((L0 - Lf) / (L0 - row["Lf_mm"]) - 1) < tol_short
     h = sim.history_arrays()
-    assert np.max(np.abs(h["energy_balance_error"])) < 0.01
+    assert np.max(np.abs(h["energy_balance_error"])) < 5e-4
     # almost all the kinetic energy became plastic work (heat)
     en = sim.energy()
-    assert en.plastic / en.initial > 0.9
+    assert en.plastic / en.initial > 0.97
     if v == 210:
-        # mushroomed impact face: measured 16.56 mm (coarse test mesh: within 10 %)
-        assert 2 * sim.x[:, 0].max() * 1e3 == pytest.approx(16.56, rel=0.10)
+        # mushroomed impact face: measured 16.56 mm, this mesh 15.67 mm (-5.4 %)
+        assert 2 * sim.x[:, 0].max() * 1e3 == pytest.approx(16.56, rel=0.08)
