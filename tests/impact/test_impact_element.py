@@ -129,9 +129,9 @@ def test_stable_time_step_bounds_element_eigenvalue(r0, shape):
 
 
 def test_serial_and_parallel_kernels_agree_and_are_cached_apart():
-    """The threaded and single-threaded element kernels give bit-identical forces, and each has
-    its own numba cache entry (one function under two dispatchers shared one entry, so the
-    'parallel' kernel was whichever variant had been compiled first)."""
+    """The threaded and single-threaded kernels give bit-identical forces, and each compiled
+    variant has its own numba cache entry (one function under two dispatchers shared one entry,
+    so the 'parallel' kernel was whichever variant had been compiled first)."""
     from impact import element as el
     X, conn = distorted_patch()
     x = X @ np.array([[1.01, 0.0], [0.02, 0.98]]).T
@@ -151,6 +151,6 @@ def test_serial_and_parallel_kernels_agree_and_are_cached_apart():
         out.append((f, sig, dt, trd))
     for a, b in zip(*out):
         assert np.array_equal(a, b)
-    names = {k.py_func.__qualname__ for k in (el.element_forces, el.element_forces_serial,
-                                               el.gather_forces, el.gather_forces_serial)}
-    assert len(names) == 4
+    names = {k.py_func.__qualname__ for k in (el.element_forces, el.gather_forces,
+                                               el.gather_forces_serial)}
+    assert len(names) == 3
