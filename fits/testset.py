@@ -275,8 +275,16 @@ def eng_to_true(eng_strain, eng_stress, mode: str):
 
 
 # --------------------------------------------------------------------------- reading helpers
+def _is_file(path: Path) -> bool:
+    """``path.is_file()``, but False where the OS refuses the name (e.g. too long: OSError)."""
+    try:
+        return path.is_file()
+    except OSError:
+        return False
+
+
 def _read_csv(path: Path) -> pd.DataFrame:
-    if not path.is_file():
+    if not _is_file(path):
         raise TestSetError("file not found", file=path)
     raw = path.read_bytes()
     try:
@@ -294,8 +302,16 @@ def _read_csv(path: Path) -> pd.DataFrame:
         line = re.search(r"\bline (\d+)", text)
         raise TestSetError(f"not a valid CSV file ({text})", file=path,
                            row=int(line.group(1)) if line else None) from None
-    with open(path, newline="", encoding="utf-8-sig") as fh:  # pandas renames duplicates
-        header = [h.strip() for h in next(csv.reader(fh), [])]
+    try:
+        with open(path, newline="", encoding="utf-8-sig") as fh:  # pandas renames duplicates
+            reader = csv.reader(fh)
+            header = [h.strip() for h in next(reader, [])]
+            for fields in reader:  # pandas would take a first column without header as index
+                if len(fields) > len(header):
+                    raise TestSetError(f"{len(fields)} fields, the header has {len(header)}",
+                                       file=path, row=reader.line_num)
+    except csv.Error as exc:  # e.g. a field longer than csv.field_size_limit()
+        raise TestSetError(f"not a valid CSV file ({exc})", file=path, row=reader.line_num) from None
     seen = set()
     for h in header:
         if h in seen:
@@ -387,6 +403,13 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
         i = int(over[0])
         raise TestSetError(f"true strain magnitude {eps[i]:g} exceeds {limit:g}, the most "
                            f"mode '{mode}' allows", file=name, row=i + 2, column=strain_col)
+    with np.errstate(over="ignore"):
+        sig_pa = sig * _MPA
+    big = np.flatnonzero(~np.isfinite(sig_pa))
+    if big.size:  # finite in MPa, but not once converted (to true stress and) to Pa
+        i = int(big[0])
+        raise TestSetError(f"stress {stress[i]:g} MPa is too large (overflows in Pa)", file=name,
+                           row=i + 2, column=stress_col)
     time_s = None
     if "time_s" in cols:
         time_s = _numeric_column(df, "time_s", name)
@@ -409,7 +432,7 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
         conv = pd.to_numeric(extra[c], errors="coerce")
         if not conv.isna().any():
             extra[c] = conv
-    return dict(true_strain=eps, true_stress_Pa=sig * _MPA, time_s=time_s,
+    return dict(true_strain=eps, true_stress_Pa=sig_pa, time_s=time_s,
                 point_weight=point_weight, extra=extra.reset_index(drop=True),
                 converted_from_engineering=eng)
 
@@ -489,7 +512,7 @@ def load_testset(folder: str | Path, *, name: str | None = None) -> TestSet:
     for i in range(len(df)):
         rel = df["file"].iloc[i].strip()
         cpath = folder / rel
-        if not cpath.is_file():
+        if not _is_file(cpath):
             raise TestSetError(f"curve file {rel!r} not found in {folder}", file=path,
                                row=i + 2, column="file")
         data = load_curve_file(cpath, modes[i], display_name=str(cpath))

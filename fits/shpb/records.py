@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -110,32 +111,51 @@ def _sheet_fields(path: Path) -> dict[str, str]:
     return out
 
 
-def _field(fields: dict[str, str], pattern: str, path: Path, *, required=True) -> float | None:
-    """First sheet value whose key matches the regular expression ``pattern`` (as float)."""
+def _field(fields: dict[str, str], pattern: str, path: Path, *, required=True, scale: float = 1.0,
+           lower: float | None = None, upper: float | None = None) -> float | None:
+    """First sheet value whose key matches the regular expression ``pattern``, as a float times
+    ``scale`` (the unit conversion); it must be finite and lie in the open interval
+    (``lower``, ``upper``) where those are given."""
     rx = re.compile(pattern, re.IGNORECASE)
     for key, val in fields.items():
         if rx.fullmatch(key):
             try:
-                return float(val)
+                v = float(val) * scale
             except ValueError:
                 raise ShpbError(f"{path}: field {key!r} is not a number: {val!r}") from None
+            if not (math.isfinite(v) and (lower is None or v > lower)
+                    and (upper is None or v < upper)):
+                rng = ("" if lower is None and upper is None else
+                       f" > {lower / scale:g}" if upper is None else
+                       f" in ({lower / scale:g}, {upper / scale:g})")
+                raise ShpbError(f"{path}: field {key!r} must be a finite number{rng}, "
+                                f"got {val!r}")
+            return v
     if required:
         label = re.sub(r"\\(.)", r"\1", pattern)  # the regex without its escapes
         raise ShpbError(f"{path}: no field '{label}' in the input sheet")
     return None
 
 
+def _area(area: float, what: str, path: Path) -> float:
+    """``area`` [m^2] if it is finite and > 0 (a huge or tiny diameter can overflow it)."""
+    if not (math.isfinite(area) and area > 0):
+        raise ShpbError(f"{path}: {what}: cross-section area {area!r} m^2 is not a finite "
+                        f"positive number")
+    return area
+
+
 def _bar_from_sheet(fields, prefix: str, gain_key: str, path: Path, notes: list) -> BarProperties:
     p = re.escape(prefix)
-    E = _field(fields, p + r" Young's Modulus \(GPa\)", path) * 1e9
-    rho = _field(fields, p + r" Density \(g/cm\^3\)", path) * 1e3
-    c0 = _field(fields, p + r" Longitudinal Sound Speed \(m/s\)", path)
-    nu = _field(fields, p + r" Poisson Ratio", path)
-    d = _field(fields, p + r" Diameter \(mm\)", path) * 1e-3
-    dist = _field(fields, p + r" Strain Gage Location \(mm\)", path) * 1e-3
-    gf = _field(fields, p + r" Calibrated Gage Factor", path)
-    exc = _field(fields, p + r" Excitation Voltage \(V\)", path)
-    gain = _field(fields, gain_key, path)
+    E = _field(fields, p + r" Young's Modulus \(GPa\)", path, scale=1e9, lower=0.0)
+    rho = _field(fields, p + r" Density \(g/cm\^3\)", path, scale=1e3, lower=0.0)
+    c0 = _field(fields, p + r" Longitudinal Sound Speed \(m/s\)", path, lower=0.0)
+    nu = _field(fields, p + r" Poisson Ratio", path, lower=-1.0, upper=0.5)
+    d = _field(fields, p + r" Diameter \(mm\)", path, scale=1e-3, lower=0.0)
+    dist = _field(fields, p + r" Strain Gage Location \(mm\)", path, scale=1e-3, lower=0.0)
+    gf = _field(fields, p + r" Calibrated Gage Factor", path, lower=0.0)
+    exc = _field(fields, p + r" Excitation Voltage \(V\)", path, lower=0.0)
+    gain = _field(fields, gain_key, path, lower=0.0)
     gain_cal = _field(fields, p + r" Calibrated Gain", path, required=False)
     if gain_cal is not None and gain_cal != gain:
         raise ShpbError(f"{path}: {prefix} gain {gain} differs from its calibrated gain {gain_cal}")
@@ -146,7 +166,8 @@ def _bar_from_sheet(fields, prefix: str, gain_key: str, path: Path, notes: list)
                  f"sqrt(E/rho) = {c_elastic:.1f} m/s); area from the equivalent diameter "
                  f"{d * 1e3:.4g} mm")
     return BarProperties(E_Pa=E, rho_kg_per_m3=rho, c0_m_per_s=c0, nu=nu,
-                         area_m2=math.pi * d * d / 4, gauge_distance_m=dist, gauge_factor=gf,
+                         area_m2=_area(math.pi * d * d / 4, prefix, path),
+                         gauge_distance_m=dist, gauge_factor=gf,
                          gain=gain, excitation_V=exc)
 
 
@@ -172,17 +193,17 @@ def read_input_sheet(path: str | Path) -> ShpbSetup:
     notes: list[str] = []
     inc = _bar_from_sheet(f, "Incident Bar", r"Incident/Reflected Bar Gain", path, notes)
     tra = _bar_from_sheet(f, "Transmitted Bar", r"Transmitted Bar Gain", path, notes)
-    length = _field(f, r"Initial Sample Length \(mm\)", path) * 1e-3
-    d1 = _field(f, r"d1", path, required=False)
-    d2 = _field(f, r"d2", path, required=False)
+    length = _field(f, r"Initial Sample Length \(mm\)", path, scale=1e-3, lower=0.0)
+    d1 = _field(f, r"d1", path, required=False, lower=0.0)
+    d2 = _field(f, r"d2", path, required=False, lower=0.0)
     if d1 is not None and d2 is not None:
-        area = d1 * d2 * 1e-6
+        area = _area(d1 * d2 * 1e-6, "specimen", path)
         notes.append(f"specimen: square section d1 x d2 = {d1:g} x {d2:g} mm")
     else:
-        d = _field(f, r"Initial Sample Diameter \(mm\)", path) * 1e-3
-        area = math.pi * d * d / 4
+        d = _field(f, r"Initial Sample Diameter \(mm\)", path, scale=1e-3, lower=0.0)
+        area = _area(math.pi * d * d / 4, "specimen", path)
         notes.append(f"specimen: round, diameter {d * 1e3:g} mm")
-    t_c = _field(f, r"Test Temperature.*", path)
+    t_c = _field(f, r"Test Temperature.*", path, lower=-273.15)
     loading = next((v for k, v in f.items() if k.lower() == "test loading"), "compression")
     sample = next((v for k, v in f.items() if k.lower() == "sample description"), "")
     if loading.lower() != "compression":
@@ -204,10 +225,14 @@ def read_scope_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     if not path.is_file():
         raise ShpbError(f"scope file not found: {path}")
     try:
-        data = np.loadtxt(path, delimiter=",", usecols=(3, 4), dtype=float, ndmin=2)
+        with warnings.catch_warnings():  # an empty file is reported below, as an error
+            warnings.filterwarnings("ignore", "loadtxt: input contained no data")
+            data = np.loadtxt(path, delimiter=",", usecols=(3, 4), dtype=float, ndmin=2)
     except ValueError as exc:
         raise ShpbError(f"{path}: columns 4-5 must be numbers ({exc})") from None
     t, v = data[:, 0], data[:, 1]
+    if t.size < 2:
+        raise ShpbError(f"{path}: {t.size} sample(s) in columns 4-5; a record needs at least 2")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
         raise ShpbError(f"{path}: NaN/inf in time or signal")
     bad = np.flatnonzero(np.diff(t) <= 0)
@@ -272,6 +297,9 @@ def load_record(record_dir: str | Path, *, sheet: str | Path | None = None,
     folder = Path(record_dir)
     if not folder.is_dir():
         raise ShpbError(f"record folder not found: {folder}")
+    for what, chs in (("incident", incident_channels), ("transmitted", transmitted_channels)):
+        if len(chs) == 0:
+            raise ShpbError(f"{folder}: no {what}-bar channel given ({what}_channels is empty)")
     sheet_path = Path(sheet) if sheet else _find(folder, "*Input*.dat", "input sheet")[0]
     setup = read_input_sheet(sheet_path)
 
