@@ -884,3 +884,17 @@ def test_load_record_with_an_empty_channel_list(tmp_path):
             "incident")
     _raises(shpb.ShpbError, lambda: shpb.load_record(tmp_path, transmitted_channels=()),
             "transmitted")
+
+
+def test_uneven_scope_sampling_is_an_error(tmp_path):
+    """The reduction assumes one sampling interval: an uneven time base is rejected with the row."""
+    import numpy as np
+    import pytest
+    from fits.shpb import ShpbError, read_scope_csv
+    t = np.arange(50) * 8e-9
+    t[30:] += 4e-9
+    lines = [f",,,{ti:.9e},{0.01 * i:.6f}" for i, ti in enumerate(t)]
+    p = tmp_path / "x_Ch1.csv"
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ShpbError, match="uneven sampling at row 31"):
+        read_scope_csv(p)

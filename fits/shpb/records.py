@@ -219,7 +219,8 @@ def read_scope_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """Tektronix-style CSV: column 4 = time [s], column 5 = signal [V] (1-based columns).
 
     The first columns hold header fields and are ignored. Raises :class:`ShpbError` for
-    non-numeric or non-finite values and for a time that is not strictly increasing.
+    non-numeric or non-finite values, for a time that is not strictly increasing and for uneven
+    sampling (intervals that differ by more than 0.1 %: the reduction uses one interval).
     """
     path = Path(path)
     if not path.is_file():
@@ -235,9 +236,17 @@ def read_scope_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
         raise ShpbError(f"{path}: {t.size} sample(s) in columns 4-5; a record needs at least 2")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(v))):
         raise ShpbError(f"{path}: NaN/inf in time or signal")
-    bad = np.flatnonzero(np.diff(t) <= 0)
+    dts = np.diff(t)
+    bad = np.flatnonzero(dts <= 0)
     if bad.size:
         raise ShpbError(f"{path}: time not increasing at row {bad[0] + 2}")
+    # the reduction assumes one sampling interval (ShpbRecord.dt); allow print rounding only
+    dt0 = float(np.median(dts))
+    uneven = np.flatnonzero(np.abs(dts - dt0) > 1e-3 * dt0)
+    if uneven.size:
+        i = int(uneven[0])
+        raise ShpbError(f"{path}: uneven sampling at row {i + 2}: interval {dts[i]:.6g} s against "
+                        f"{dt0:.6g} s elsewhere (a scope record has one sampling interval)")
     return t, v
 
 
