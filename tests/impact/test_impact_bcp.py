@@ -128,3 +128,24 @@ def test_mesh_convergence_bcp_300(convergence_runs):
     assert abs(cor[2] - cor[1]) < 0.75 * abs(cor[1] - cor[0])      # converging (ratio 0.54)
     for s in convergence_runs.values():
         assert s["separated"] and s["max_abs_energy_balance_error"] < 3e-4
+
+
+def test_mesh_convergence_table_is_the_committed_study(convergence_runs):
+    """The table docs/impact.md quotes is benchmarks/results/impact_convergence.json: these runs
+    reproduce it (deterministic; the tolerance, 0.3 %, is below the mesh changes of 0.4-0.8 %).
+    A change of the results fails here: rerun the study, commit the file and the table."""
+    import json
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[2] / "benchmarks/results/impact_convergence.json"
+    rows = {r["divisions"]: r for r in json.loads(path.read_text())["rows"]}
+    keys = {"cor": "coefficient_of_restitution", "deformation_ratio": "deformation_ratio",
+            "max_eps_p": "max_eps_p_history", "max_T_K": "max_temperature_K",
+            "mean_rate_1_per_s": "mean_strain_rate_during_contact_1_per_s"}
+    for d, s in convergence_runs.items():
+        ref = rows[d]
+        for k, sk in keys.items():
+            assert s[sk] == pytest.approx(ref[k], rel=3e-3), (d, k)
+        assert s["contact_diameter_m"] * 1e6 == pytest.approx(ref["contact_diameter_um"], rel=3e-3)
+        assert s["plastic_dissipation_J"] * 1e9 == pytest.approx(ref["plastic_nJ"], rel=3e-3)
+        assert s["frictional_dissipation_J"] * 1e9 == pytest.approx(ref["friction_nJ"], rel=0.02)
+        assert s["contact_time_s"] * 1e9 == pytest.approx(ref["contact_time_ns"], rel=3e-3)
