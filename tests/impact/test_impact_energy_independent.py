@@ -100,11 +100,13 @@ def test_svk_energy_derivative_is_the_element_stress():
     assert np.max(np.abs(s4 - ref)) < 1e-6 * np.max(np.abs(ref))
 
 
-def _sampler(times, controls):
-    """stop_when callback: at the first history step past each time, the independent energy
-    (and the closure with each control's materials); never stops the run, so every step keeps
-    the solver's own step size."""
+def _run_sampled(sim, t_end, times, controls=None):
+    """Run to ``t_end``; at the first history step past each of ``times`` record the independent
+    energy (and the closure with each control's materials).  Sampled from ``stop_when``, which
+    never stops the run: every step keeps the solver's own step size (a run ended at each time
+    would shorten a step there)."""
     times = sorted(times)
+    controls = controls or {}
     out = []
 
     def cb(sim):
@@ -114,7 +116,16 @@ def _sampler(times, controls):
                         **{k: independent_energy(sim, m).closure_error
                            for k, m in controls.items()}})
         return False
-    return cb, out
+    sim.run(t_end, stop_when=cb)
+    return sim, out
+
+
+def _closure_within(out, n, tol):
+    """All ``n`` samples close within ``tol``; returns the last sample's energies."""
+    assert len(out) == n
+    closure = np.array([o["ie"].closure_error for o in out])
+    assert np.all(np.abs(closure) < tol), closure
+    return out[-1]["ie"]
 
 
 @pytest.fixture(scope="module")
@@ -133,18 +144,14 @@ def hertz_silicon():
     controls = {"substrate_x1.05": {"substrate": LinearElastic(E=1.05 * si.E, nu=si.nu,
                                                                rho=si.rho, cp=si.cp)},
                 "particle_x1.05": {"particle": LinearElastic(E=1.05 * E, nu=NU, rho=RHO)}}
-    cb, out = _sampler([f * tc for f in (0.1, 0.25, 0.5, 0.75, 1.0, 1.29)], controls)
-    sim.run(1.3 * tc, stop_when=cb)
-    return sim, out
+    return _run_sampled(sim, 1.3 * tc, [f * tc for f in (0.1, 0.25, 0.5, 0.75, 1.0, 1.29)],
+                        controls)
 
 
 def test_independent_energy_closes_elastic_hertz_on_silicon(hertz_silicon):
     sim, out = hertz_silicon
-    assert len(out) == 6
-    closure = np.array([o["ie"].closure_error for o in out])
-    assert np.all(np.abs(closure) < TOL_ELASTIC), closure
+    last = _closure_within(out, 6, TOL_ELASTIC)
     # after separation: no plastic work, the springs are empty, almost all energy is kinetic
-    last = out[-1]["ie"]
     assert sim.history["contact0_normal_force_N"][-1] == 0.0
     assert last.plastic == 0.0 and last.contact_stored == 0.0 and last.kinetic > 0.99 * last.initial
     assert abs(last.closure_error) < 1e-5                         # measured 2.9e-6
@@ -172,23 +179,17 @@ def bcp300():
     p = sim.blocks[0].material.params
     wrong = BCPMaterial(p.replace(**{k: 1.05 * p.values[k]
                                      for k in ("mu_I", "kappa_I", "mu_N", "kappa_N")}))
-    cb, out = _sampler(BCP_TIMES, {"moduli_x1.05": {"particle": wrong}})
-    sim.run(60e-9, stop_when=cb)
-    return sim, out
+    return _run_sampled(sim, 60e-9, BCP_TIMES, {"moduli_x1.05": {"particle": wrong}})
 
 
 def test_independent_energy_closes_bcp_300(bcp300):
     sim, out = bcp300
-    assert len(out) == 10
-    closure = np.array([o["ie"].closure_error for o in out])
-    assert np.all(np.abs(closure) < TOL_BCP), closure
-    last = out[-1]["ie"]
+    last = _closure_within(out, 10, TOL_BCP)
     assert last.plastic > 0.8 * last.initial and last.contact_stored == 0.0    # separated
     # the part of the closure error that is not discretisation would not shrink with h:
     # D/30 has 0.63 of D/20's (h ratio 0.67; measured -2.38e-3 against -3.78e-3)
-    sim30 = particle_impact(300.0, divisions=30, history_every=10)
-    cb, out30 = _sampler(BCP_TIMES, {})
-    sim30.run(60e-9, stop_when=cb)
+    _, out30 = _run_sampled(particle_impact(300.0, divisions=30, history_every=10), 60e-9,
+                            BCP_TIMES)
     ratio = out30[-1]["ie"].closure_error / last.closure_error
     assert 0.5 < ratio < 0.75, ratio
 
