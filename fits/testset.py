@@ -53,6 +53,9 @@ __all__ = [
     "MAX_TRUE_STRAIN",
     "MANIFEST_NAME",
     "MANIFEST_REQUIRED",
+    "MANIFEST_OPTIONAL",
+    "REPLICATE_TEMPERATURE_TOL_K",
+    "REPLICATE_RATE_FACTOR",
     "load_testset",
     "load_curve_file",
     "save_testset",
@@ -68,12 +71,17 @@ log = logging.getLogger(__name__)
 MANIFEST_NAME = "tests.csv"
 #: manifest columns that must be present (``weight`` and ``source`` are optional)
 MANIFEST_REQUIRED = ("test_id", "file", "mode", "strain_rate_1_per_s", "temperature_K", "thermal")
+#: optional manifest columns the loader reads (others are kept as text in ``Curve.meta``)
+MANIFEST_OPTIONAL = ("weight", "source", "replicate_group")
 MODES = ("compression", "tension", "uniaxial_strain", "shear")
 #: sign of the stored magnitudes in the tension-positive convention
 MODE_SIGN = {"compression": -1.0, "tension": 1.0, "uniaxial_strain": -1.0, "shear": 1.0}
 #: largest admissible true-strain magnitude per mode (compression 5 is a stretch of 0.0067;
 #: shear is the shear strain gamma)
 MAX_TRUE_STRAIN = {"compression": 5.0, "tension": 5.0, "uniaxial_strain": 5.0, "shear": 20.0}
+#: replicates of one condition: temperatures within this [K] and nominal rates within this factor
+REPLICATE_TEMPERATURE_TOL_K = 1.0
+REPLICATE_RATE_FACTOR = 10 ** 0.1
 
 _MPA = 1e6
 
@@ -142,6 +150,10 @@ class Curve:
         Extra manifest columns of this row.
     converted_from_engineering : bool
         True when the true columns were computed from ``eng_strain``/``eng_stress_MPa``.
+    replicate_group : str
+        Name of the replicate group (several specimens tested at one condition: same mode,
+        thermal condition, temperature within ``REPLICATE_TEMPERATURE_TOL_K`` and nominal rate
+        within a factor ``REPLICATE_RATE_FACTOR``); empty when the curve is no replicate.
     """
 
     __test__ = False
@@ -161,6 +173,7 @@ class Curve:
     file: str = ""
     meta: dict = field(default_factory=dict)
     converted_from_engineering: bool = False
+    replicate_group: str = ""
 
     def __post_init__(self):
         if self.mode not in MODES:
@@ -242,6 +255,16 @@ class TestSet:
     @property
     def ids(self) -> list[str]:
         return [c.test_id for c in self.curves]
+
+    def replicate_groups(self) -> dict[str, list[str]]:
+        """Replicate groups: {group name: [test_id, ...]} in manifest order (curves without a
+        ``replicate_group`` are in none).  A group may hold a single curve; the loader accepts
+        that, the diagnostics refuse to judge it (``docs/diagnostics.md``)."""
+        out: dict[str, list[str]] = {}
+        for c in self.curves:
+            if c.replicate_group:
+                out.setdefault(c.replicate_group, []).append(c.test_id)
+        return out
 
 
 # --------------------------------------------------------------------------- conversions
@@ -459,6 +482,35 @@ def _positive(df, col, path, *, allow_zero=False) -> np.ndarray:
     return v
 
 
+def _check_replicates(groups, modes, thermals, rates, temps, path):
+    """Members of a replicate group share the test condition: the same mode and thermal
+    condition, temperatures within ``REPLICATE_TEMPERATURE_TOL_K`` and nominal rates within a
+    factor ``REPLICATE_RATE_FACTOR`` of the group's first curve (its row is named)."""
+    first: dict[str, int] = {}
+    for i, g in enumerate(groups):
+        if not g:
+            continue
+        if g not in first:
+            first[g] = i
+            continue
+        j = first[g]
+        where = f"replicate group {g!r} (first curve at row {j + 2})"
+        if modes[i] != modes[j]:
+            raise TestSetError(f"mode {modes[i]!r} differs from {modes[j]!r} of {where}",
+                               file=path, row=i + 2, column="mode")
+        if thermals[i] != thermals[j]:
+            raise TestSetError(f"thermal {thermals[i]!r} differs from {thermals[j]!r} of {where}",
+                               file=path, row=i + 2, column="thermal")
+        if abs(temps[i] - temps[j]) > REPLICATE_TEMPERATURE_TOL_K:
+            raise TestSetError(f"temperature {temps[i]:g} K differs by more than "
+                               f"{REPLICATE_TEMPERATURE_TOL_K:g} K from {temps[j]:g} K of {where}",
+                               file=path, row=i + 2, column="temperature_K")
+        if max(rates[i] / rates[j], rates[j] / rates[i]) > REPLICATE_RATE_FACTOR:
+            raise TestSetError(f"strain rate {rates[i]:g} 1/s differs by more than a factor "
+                               f"{REPLICATE_RATE_FACTOR:.3g} from {rates[j]:g} 1/s of {where}",
+                               file=path, row=i + 2, column="strain_rate_1_per_s")
+
+
 def load_testset(folder: str | Path, *, name: str | None = None) -> TestSet:
     """Load a test-set folder (manifest ``tests.csv`` + curve files).
 
@@ -506,7 +558,10 @@ def load_testset(folder: str | Path, *, name: str | None = None) -> TestSet:
     else:
         weights = np.ones(len(df))
     sources = [s.strip() for s in df["source"]] if "source" in df.columns else [""] * len(df)
-    known = set(MANIFEST_REQUIRED) | {"weight", "source"}
+    groups = ([s.strip() for s in df["replicate_group"]] if "replicate_group" in df.columns
+              else [""] * len(df))
+    _check_replicates(groups, modes, thermals, rates, temps, path)
+    known = set(MANIFEST_REQUIRED) | set(MANIFEST_OPTIONAL)
     extra_cols = [c for c in df.columns if c not in known]
     curves = []
     for i in range(len(df)):
@@ -519,7 +574,8 @@ def load_testset(folder: str | Path, *, name: str | None = None) -> TestSet:
         curves.append(Curve(test_id=ids[i], mode=modes[i], strain_rate_1_per_s=float(rates[i]),
                             temperature_K=float(temps[i]), thermal=thermals[i],
                             weight=float(weights[i]), source=sources[i], file=rel,
-                            meta={c: df[c].iloc[i] for c in extra_cols}, **data))
+                            meta={c: df[c].iloc[i] for c in extra_cols},
+                            replicate_group=groups[i], **data))
     return TestSet(name=name or folder.name, folder=folder, curves=curves)
 
 
@@ -550,6 +606,8 @@ def _manifest_row(curve: Curve) -> dict:
            "strain_rate_1_per_s": repr(float(curve.strain_rate_1_per_s)),
            "temperature_K": repr(float(curve.temperature_K)), "thermal": curve.thermal,
            "weight": repr(float(curve.weight)), "source": curve.source}
+    if curve.replicate_group:
+        row["replicate_group"] = curve.replicate_group
     row.update({k: v for k, v in curve.meta.items() if k not in row})
     return row
 

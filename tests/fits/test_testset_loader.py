@@ -245,3 +245,37 @@ def test_curve_resolved_thermal():
     assert d.regime == "adiabatic" and d.t_test_s == pytest.approx(5e-5)
     assert Curve("c", "tension", 1, 296, "isothermal", [0], [0]).resolved_thermal().regime \
         == "isothermal"
+
+
+# ----------------------------------------------------------------------------- replicates
+REP_HEAD = "test_id,file,mode,strain_rate_1_per_s,temperature_K,thermal,replicate_group\n"
+
+
+def _rep_set(folder, rows):
+    files = {f"r{i}.csv": C1 for i in range(len(rows))}
+    man = REP_HEAD + "".join(f"r{i},r{i}.csv,{r}\n" for i, r in enumerate(rows))
+    return write_set(folder, man, files)
+
+
+def test_replicate_groups_loaded_and_round_trip(tmp_path):
+    rows = ["compression,0.001,296,isothermal,A", "compression,0.00105,296.5,isothermal,A",
+            "compression,1,296,isothermal,", "tension,0.001,296,isothermal,B"]
+    ts = load_testset(_rep_set(tmp_path / "s", rows))
+    assert [c.replicate_group for c in ts] == ["A", "A", "", "B"]
+    assert ts.replicate_groups() == {"A": ["r0", "r1"], "B": ["r3"]}  # a group of one loads
+    assert all("replicate_group" not in c.meta for c in ts)
+    save_testset(ts, tmp_path / "b")
+    assert load_testset(tmp_path / "b").replicate_groups() == ts.replicate_groups()
+
+
+@pytest.mark.parametrize("second,col,word", [
+    ("tension,0.001,296,isothermal,A", "mode", "mode 'tension' differs"),
+    ("compression,0.001,296,adiabatic,A", "thermal", "thermal 'adiabatic' differs"),
+    ("compression,0.001,298,isothermal,A", "temperature_K", "differs by more than 1 K"),
+    ("compression,0.0013,296,isothermal,A", "strain_rate_1_per_s", "differs by more than a factor 1.26"),
+])
+def test_replicate_group_must_share_the_condition(tmp_path, second, col, word):
+    folder = _rep_set(tmp_path / "s", ["compression,0.001,296,isothermal,A", second])
+    e = _err(folder)
+    assert e.row == 3 and e.column == col and word in str(e) and "first curve at row 2" in str(e), str(e)
+    assert "\n" not in str(e)
