@@ -32,7 +32,15 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--diameter-um", type=float, default=16.4, help="particle diameter D_p (µm)")
     p.add_argument("--mesh-divisions", type=int, default=60,
                    help="elements across the particle diameter (element size D_p/N)")
-    p.add_argument("--time-ns", type=float, default=300.0, help="simulated time (ns)")
+    p.add_argument("--adhesion", default=None, metavar="A.json",
+                   help="cohesive-zone adhesion model (paper eqs. 12-19): a JSON file written by "
+                   "'bcp params --adhesion table3 --out A.json' or the preset name 'table3'; "
+                   "default: frictional contact only")
+    p.add_argument("--time-ns", type=float, default=None,
+                   help="simulated time (ns); default: run until the outcome is settled (rebound "
+                   "or bonded, docs/impact.md 'Outcome'), at most --max-time-ns")
+    p.add_argument("--max-time-ns", type=float, default=400.0,
+                   help="cap of a run to its answer (ns)")
     p.add_argument("--substrate", default="silicon",
                    help="substrate: 'silicon' (Table 1 linear elastic) or a JSON file with "
                    '{"kind": "linear_elastic", "E": ..., "nu": ..., "rho": ...}')
@@ -94,55 +102,46 @@ def run_impact(args) -> int:
 
     import numpy as np  # noqa: PLC0415
 
-    from .checkpoint import resume  # noqa: PLC0415
-    from .metrics import impact_summary  # noqa: PLC0415
-    from .models import particle_impact  # noqa: PLC0415
+    from .models import make_adhesion  # noqa: PLC0415
+    from .runs import run_impact_case  # noqa: PLC0415
     from .solver import HourglassControl  # noqa: PLC0415
-    from .outputs import write_outputs  # noqa: PLC0415
 
     if not (args.velocity > 0 and np.isfinite(args.velocity)):
         raise InputError(f"--velocity must be positive, got {args.velocity}")
     if not (args.diameter_um > 0):
         raise InputError(f"--diameter-um must be positive, got {args.diameter_um}")
-    if not (args.time_ns > 0):
+    if args.time_ns is not None and not (args.time_ns > 0):
         raise InputError(f"--time-ns must be positive, got {args.time_ns}")
+    if not (args.max_time_ns > 0):
+        raise InputError(f"--max-time-ns must be positive, got {args.max_time_ns}")
     if args.mesh_divisions < 8:
         raise InputError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
     if args.friction < 0:
         raise InputError(f"--friction must be >= 0, got {args.friction}")
+    adhesion = None
+    if args.adhesion is not None:
+        if not Path(args.adhesion).exists() and args.adhesion != "table3":
+            raise FileNotFoundError(f"--adhesion: file {args.adhesion!r} not found")
+        adhesion = make_adhesion(args.adhesion)
     out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    ckpt = out / "checkpoint.npz"
-    t_end = args.time_ns * 1e-9
-    if args.resume:
-        if not ckpt.exists():
-            raise FileNotFoundError(f"--resume: no checkpoint at {ckpt}")
-        sim = resume(ckpt)
-        print(f"resumed at t = {sim.t * 1e9:.2f} ns (step {sim.step_count})")
-    else:
-        sim = particle_impact(args.velocity, diameter=args.diameter_um * 1e-6,
-                              divisions=args.mesh_divisions,
-                              material=_material_spec(args.material),
-                              substrate=_substrate_spec(args.substrate),
-                              friction=args.friction, temperature=args.temperature,
-                              hourglass=HourglassControl(args.hourglass_stiffness,
-                                                         args.hourglass_viscous))
-    sim.parallel = False if args.serial else "auto"
-    tau = args.diameter_um * 1e-6 / args.velocity
-    n = max(args.snapshots, 1)
-    snaps = sorted({float(f) for f in np.linspace(0.05, 0.7, n) * tau}
-                   | {100e-9 + 0.01 * tau, t_end})
-    snaps = [t for t in snaps if t <= t_end]
-    sim.run(t_end, progress=not args.no_progress, snapshot_times=snaps, checkpoint_path=ckpt,
-            checkpoint_every_s=args.checkpoint_every)
-    summary = impact_summary(sim)
-    summary["model"] = sim.config
-    files = write_outputs(sim, out, summary, vtk=not args.no_vtk)
-    cor = summary["coefficient_of_restitution"]
-    print(f"COR e = {cor:.4f}  rebound {summary['rebound_velocity_m_per_s']:.2f} m/s  "
-          f"D_c = {summary['contact_diameter_m'] * 1e6:.3f} µm  R_D = "
-          f"{summary['deformation_ratio']:.4f}  max eps_p = {summary['max_eps_p_history']:.3f}  "
-          f"max T = {summary['max_temperature_K']:.1f} K  "
-          f"(separated: {summary['separated']}; wall {summary['wall_time_s']:.1f} s)")
-    print(f"wrote {len(files)} outputs to {out}")
+    s = run_impact_case(args.velocity, out, time_ns=args.time_ns, max_time_ns=args.max_time_ns,
+                        snapshots=args.snapshots, vtk=not args.no_vtk, progress=not args.no_progress,
+                        serial=args.serial, resume_run=args.resume, checkpoint_every_s=args.checkpoint_every,
+                        diameter=args.diameter_um * 1e-6, divisions=args.mesh_divisions,
+                        material=_material_spec(args.material), substrate=_substrate_spec(args.substrate),
+                        friction=args.friction, temperature=args.temperature,
+                        hourglass=HourglassControl(args.hourglass_stiffness, args.hourglass_viscous),
+                        adhesion=adhesion, say=print)
+    cor = s["coefficient_of_restitution"]
+    line = (f"COR e = {cor:.4f}  rebound {s['rebound_velocity_m_per_s']:.2f} m/s  "
+            f"D_c = {s['contact_diameter_m'] * 1e6:.3f} µm  R_D = {s['deformation_ratio']:.4f}  "
+            f"max eps_p = {s['max_eps_p_history']:.3f}  max T = {s['max_temperature_K']:.1f} K")
+    line += f"  outcome: {s['outcome']}"
+    if "bonded_area_end_m2" in s:
+        line += (f" (bonded area {s['bonded_area_end_m2'] * 1e12:.1f} µm^2, "
+                 f"fracture energy {s['cohesive_dissipation_J'] * 1e9:.3f} nJ)")
+    print(line)
+    print(f"separated: {s['separated']}; simulated {s['end_time_s'] * 1e9:.1f} ns"
+          + (f" (settled at {s['settled_at_s'] * 1e9:.1f} ns)" if s.get("settled_at_s") else "")
+          + f"; wall {s['wall_time_s']:.1f} s; wrote {len(s.get('files', {}))} outputs to {out}")
     return 0

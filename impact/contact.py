@@ -6,10 +6,11 @@ A contact pair is one slave surface (particle nodes) against one master: either 
 surface polyline (the substrate top face, nodes ordered by increasing r) or a rigid plane
 ``z = z_wall`` with normal +z.  Every step the kernel stores, per slave node, the master
 segment, the parametric position ``t`` on it, the normal gap ``g`` (m, negative = penetration)
-and the tangential relative displacement increment; these are exactly the separations a
-cohesive-zone traction law (paper eqs. 12-19) needs, so such a law can later be added on the same
-pairs by replacing the normal/tangential force lines of :func:`contact_kernel` with a traction
-evaluated from ``(g, s_t)`` and a per-slave damage state (``ContactPair.extra_state``).
+and the tangential relative displacement increment.  These are the separations of the cohesive
+zone (paper eqs. 12-19, :mod:`impact.cohesive`): a pair with an adhesion model runs
+:func:`cohesive_contact_kernel`, which shares the geometry (``_locate``), the friction law
+(``_coulomb``) and the force assembly (``_push``) with :func:`contact_kernel` and keeps a
+per-slave cohesive state in ``ContactPair.extra_state``.
 
 Normal penalty (hard contact): ``k_n = kappa m* / dt0^2`` with ``m* = m_s m_m / (m_s + m_m)``
 (``m* = m_s`` on a rigid wall) and dt0 the initial stable step; ``kappa`` <= 0.25 keeps the
@@ -27,7 +28,13 @@ from numba import njit
 
 from bcpmat.errors import InputError
 
-__all__ = ["ContactPair", "contact_kernel", "tributary_areas", "contact_radius"]
+from .cohesive import (B_BONDED, B_FAILED, B_NONE, C_AREA, C_BOND, C_CLAMP, C_D, C_DMAX, C_DMP, C_DNP,
+                       C_DS, C_GC, C_LATCH, C_PHI, C_RATE, C_REG, C_STORED, C_TBOND, C_TN, C_TS, C_WORK,
+                       P_LATCH,
+                       N_CZ_STATE, P_PBOND, P_PERFECT, P_RATIO, P_REG0, P_TBOND, P_THRESH, damage_of,
+                       gc_law)
+
+__all__ = ["ContactPair", "contact_kernel", "cohesive_contact_kernel", "tributary_areas", "contact_radius"]
 
 
 @dataclass
@@ -43,6 +50,9 @@ class ContactPair:
     friction : Coulomb coefficient mu (-)
     kappa : penalty scale (-), see module docstring
     heat_share : fraction of frictional heat given to the slave body (paper: 0.5)
+    adhesion : ``impact.cohesive.AdhesionModel`` or None; with it the pair runs
+        :func:`cohesive_contact_kernel` and ``extra_state`` holds the per-slave cohesive state
+    velocity : impact velocity (m/s) for an adhesion model whose region rule is ``velocity``
     """
 
     slave: np.ndarray
@@ -58,7 +68,10 @@ class ContactPair:
     ft: np.ndarray = field(default=None, repr=False)      # tangential force (N)
     seg: np.ndarray = field(default=None, repr=False)     # master segment index (-1 none)
     tpar: np.ndarray = field(default=None, repr=False)    # position on the segment
-    extra_state: np.ndarray = field(default=None, repr=False)  # reserved (cohesive damage ...)
+    extra_state: np.ndarray = field(default=None, repr=False)  # cohesive state (ns, N_CZ_STATE)
+    adhesion: object = None
+    velocity: float = 0.0
+    adhesion_params: np.ndarray = field(default=None, repr=False)
 
     def __post_init__(self):
         self.slave = np.asarray(self.slave, dtype=np.int64)
@@ -77,7 +90,13 @@ class ContactPair:
         if self.seg is None:
             self.seg = -np.ones(ns, np.int64)
         if self.extra_state is None:
-            self.extra_state = np.zeros((ns, 0))
+            self.extra_state = np.zeros((ns, N_CZ_STATE if self.adhesion is not None else 0))
+        if self.adhesion is not None:
+            self.adhesion_params = self.adhesion.kernel_params(self.velocity)
+
+    @property
+    def cohesive(self) -> bool:
+        return self.adhesion is not None
 
     @property
     def rigid(self) -> bool:
@@ -86,6 +105,99 @@ class ContactPair:
     def state_arrays(self) -> dict:
         return {"ut": self.ut, "gap": self.gap, "fn": self.fn, "ft": self.ft, "seg": self.seg,
                 "tpar": self.tpar, "extra_state": self.extra_state}
+
+
+@njit(cache=True, inline="always")
+def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall):
+    """Where slave ``k`` is relative to its master: (found, gap g [m, < 0 penetration], normal
+    (nr, nz), tangent (tr, tz), reduced mass m* [kg], tangential relative displacement increment
+    ds [m], master segment j, position t on it)."""
+    s = slave[k]
+    pr = x[s, 0]
+    pz = x[s, 1]
+    if rigid:
+        return True, pz - z_wall, 0.0, 1.0, 1.0, 0.0, mass[s], pr - x_prev[s, 0], 0, 0.0
+    nm = master.shape[0]
+    # binary search of the master segment under the slave (master ordered by r)
+    lo = 0
+    hi = nm - 1
+    if pr < x[master[0], 0] or pr > x[master[nm - 1], 0]:
+        return False, 1e30, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1, 0.0
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if x[master[mid], 0] <= pr:
+            lo = mid
+        else:
+            hi = mid
+    # best of the segment and its neighbours by distance
+    best = 1e300
+    j = lo
+    t = 0.0
+    for jj in range(max(0, lo - 1), min(nm - 1, lo + 2)):
+        a = master[jj]
+        b = master[jj + 1]
+        er = x[b, 0] - x[a, 0]
+        ez = x[b, 1] - x[a, 1]
+        l2 = er * er + ez * ez
+        tt = ((pr - x[a, 0]) * er + (pz - x[a, 1]) * ez) / l2
+        tt = min(1.0, max(0.0, tt))
+        cr = x[a, 0] + tt * er - pr
+        cz = x[a, 1] + tt * ez - pz
+        d2 = cr * cr + cz * cz
+        if d2 < best:
+            best = d2
+            j = jj
+            t = tt
+    a = master[j]
+    b = master[j + 1]
+    er = x[b, 0] - x[a, 0]
+    ez = x[b, 1] - x[a, 1]
+    le = np.sqrt(er * er + ez * ez)
+    tr_ = er / le
+    tz_ = ez / le
+    nr_ = -tz_
+    nz_ = tr_
+    g = (pr - x[a, 0] - t * er) * nr_ + (pz - x[a, 1] - t * ez) * nz_
+    mm = (1.0 - t) * mass[a] + t * mass[b]
+    mstar = mass[s] * mm / (mass[s] + mm)
+    dr = (x[s, 0] - x_prev[s, 0]) - (1 - t) * (x[a, 0] - x_prev[a, 0]) - t * (x[b, 0] - x_prev[b, 0])
+    dz = (x[s, 1] - x_prev[s, 1]) - (1 - t) * (x[a, 1] - x_prev[a, 1]) - t * (x[b, 1] - x_prev[b, 1])
+    ds = dr * tr_ + dz * tz_
+    return True, g, nr_, nz_, tr_, tz_, mstar, ds, j, t
+
+
+@njit(cache=True, inline="always")
+def _push(f_contact, s, master, rigid, j, t, fr, fz):
+    """Add the force (fr, fz) on slave node ``s`` and its reaction on the master segment."""
+    f_contact[s, 0] += fr
+    f_contact[s, 1] += fz
+    if not rigid:
+        a = master[j]
+        b = master[j + 1]
+        f_contact[a, 0] -= (1.0 - t) * fr
+        f_contact[a, 1] -= (1.0 - t) * fz
+        f_contact[b, 0] -= t * fr
+        f_contact[b, 1] -= t * fz
+
+
+@njit(cache=True, inline="always")
+def _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_share):
+    """Coulomb friction with a stick spring k_t = k_n: updates ut[k]; returns (tangential force,
+    dissipation of this step), the heat (eq. 20, eta = 1) split between the bodies."""
+    ue = ut[k] + ds
+    fmax = mu * fnk
+    d = 0.0
+    if kn * abs(ue) > fmax:
+        ue_new = fmax / kn if ue > 0 else -fmax / kn
+        slip = ue - ue_new
+        ue = ue_new
+        d = fmax * abs(slip)
+        heat_node[s] += heat_share * d
+        if not rigid:
+            heat_node[master[j]] += (1.0 - heat_share) * d * (1.0 - t)
+            heat_node[master[j + 1]] += (1.0 - heat_share) * d * t
+    ut[k] = ue
+    return -kn * ue, d
 
 
 @njit(cache=True)
@@ -102,72 +214,19 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
     (dissipated, n_contact) : frictional work of this step (J) and number of slaves in contact
     """
     ns = slave.shape[0]
-    nm = master.shape[0]
     dissipated = 0.0
     ncont = 0
     for k in range(ns):
         s = slave[k]
-        pr = x[s, 0]
-        pz = x[s, 1]
-        if rigid:
-            g = pz - z_wall
-            nr_, nz_ = 0.0, 1.0
-            tr_, tz_ = 1.0, 0.0
-            mstar = mass[s]
-            ds = (pr - x_prev[s, 0])
-            j = 0
-            t = 0.0
-        else:
-            # binary search of the master segment under the slave (master ordered by r)
-            lo = 0
-            hi = nm - 1
-            if pr < x[master[0], 0] or pr > x[master[nm - 1], 0]:
-                gap[k] = 1e30
-                fn[k] = 0.0
-                ft[k] = 0.0
-                ut[k] = 0.0
-                seg[k] = -1
-                continue
-            while hi - lo > 1:
-                mid = (lo + hi) // 2
-                if x[master[mid], 0] <= pr:
-                    lo = mid
-                else:
-                    hi = mid
-            # best of the segment and its neighbours by distance
-            best = 1e300
-            j = lo
-            t = 0.0
-            for jj in range(max(0, lo - 1), min(nm - 1, lo + 2)):
-                a = master[jj]
-                b = master[jj + 1]
-                er = x[b, 0] - x[a, 0]
-                ez = x[b, 1] - x[a, 1]
-                l2 = er * er + ez * ez
-                tt = ((pr - x[a, 0]) * er + (pz - x[a, 1]) * ez) / l2
-                tt = min(1.0, max(0.0, tt))
-                cr = x[a, 0] + tt * er - pr
-                cz = x[a, 1] + tt * ez - pz
-                d2 = cr * cr + cz * cz
-                if d2 < best:
-                    best = d2
-                    j = jj
-                    t = tt
-            a = master[j]
-            b = master[j + 1]
-            er = x[b, 0] - x[a, 0]
-            ez = x[b, 1] - x[a, 1]
-            le = np.sqrt(er * er + ez * ez)
-            tr_ = er / le
-            tz_ = ez / le
-            nr_ = -tz_
-            nz_ = tr_
-            g = (pr - x[a, 0] - t * er) * nr_ + (pz - x[a, 1] - t * ez) * nz_
-            mm = (1.0 - t) * mass[a] + t * mass[b]
-            mstar = mass[s] * mm / (mass[s] + mm)
-            dr = (x[s, 0] - x_prev[s, 0]) - (1 - t) * (x[a, 0] - x_prev[a, 0]) - t * (x[b, 0] - x_prev[b, 0])
-            dz = (x[s, 1] - x_prev[s, 1]) - (1 - t) * (x[a, 1] - x_prev[a, 1]) - t * (x[b, 1] - x_prev[b, 1])
-            ds = dr * tr_ + dz * tz_
+        found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
+                                                                rigid, z_wall)
+        if not found:
+            gap[k] = 1e30
+            fn[k] = 0.0
+            ft[k] = 0.0
+            ut[k] = 0.0
+            seg[k] = -1
+            continue
         gap[k] = g
         seg[k] = j
         tpar[k] = t
@@ -179,35 +238,144 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
         ncont += 1
         kn = kappa * mstar / (dt0 * dt0)
         fnk = -kn * g
-        # Coulomb friction with a stick spring k_t = k_n
-        ue = ut[k] + ds
-        fmax = mu * fnk
-        if kn * abs(ue) > fmax:
-            ue_new = fmax / kn if ue > 0 else -fmax / kn
-            slip = ue - ue_new
-            ue = ue_new
-            d = fmax * abs(slip)
-            dissipated += d
-            heat_node[s] += heat_share * d
-            if not rigid:
-                heat_node[master[j]] += (1.0 - heat_share) * d * (1.0 - t)
-                heat_node[master[j + 1]] += (1.0 - heat_share) * d * t
-        ut[k] = ue
-        ftk = -kn * ue
+        ftk, d = _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_share)
+        dissipated += d
         fn[k] = fnk
         ft[k] = ftk
-        fr = fnk * nr_ + ftk * tr_
-        fz = fnk * nz_ + ftk * tz_
-        f_contact[s, 0] += fr
-        f_contact[s, 1] += fz
-        if not rigid:
-            a = master[j]
-            b = master[j + 1]
-            f_contact[a, 0] -= (1.0 - t) * fr
-            f_contact[a, 1] -= (1.0 - t) * fz
-            f_contact[b, 0] -= t * fr
-            f_contact[b, 1] -= t * fz
+        _push(f_contact, s, master, rigid, j, t, fnk * nr_ + ftk * tr_, fnk * nz_ + ftk * tz_)
     return dissipated, ncont
+
+
+@njit(cache=True)
+def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu, ut, gap,
+                            fn, ft, seg, tpar, f_contact, heat_node, heat_share, search_depth,
+                            cz, czp, T_s, area, dt, t_now):
+    """:func:`contact_kernel` with the cohesive zone of ``impact.cohesive`` on every slave node.
+
+    ``cz`` is the per-slave cohesive state (``impact.cohesive.CZ_STATE_NAMES``), ``czp`` the law's
+    parameters (``AdhesionModel.kernel_params``), ``T_s`` the interface temperature of each slave
+    [K], ``area`` its current tributary ring area [m^2] (a node keeps the area it had when it
+    bonded: the bonded patch of the stiff substrate does not stretch), ``dt`` this step [s],
+    ``t_now`` the time [s].
+
+    A node that is not bonded (never, or debonded after D = 1) follows the frictional contact law
+    exactly as :func:`contact_kernel`; it bonds on first contact (immediate bonding) or once its
+    contact pressure / temperature reach the thresholds.  A bonded node carries the hard-contact
+    pressure in compression and the cohesive tractions (times ``area``) in opening and shear, does
+    not slide and dissipates by damage; ``fn[k]`` is its compressive (penalty) force and ``ft[k]``
+    its cohesive shear force.
+
+    Returns
+    -------
+    (friction dissipated [J], n_contact, stable step limit of the cohesive springs [s],
+     number of clamped G_c evaluations in this step)
+    """
+    ns = slave.shape[0]
+    dissipated = 0.0
+    ncont = 0
+    nclamp = 0
+    inv_dt2 = 0.0
+    perfect = czp[P_PERFECT] > 0.0
+    latch_at = czp[P_LATCH]            # latch once delta_m >= latch_at * delta_c (< 0: never)
+    for k in range(ns):
+        s = slave[k]
+        found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
+                                                                rigid, z_wall)
+        if not found:
+            gap[k] = 1e30
+            fn[k] = 0.0
+            ft[k] = 0.0
+            ut[k] = 0.0
+            seg[k] = -1
+            continue
+        gap[k] = g
+        seg[k] = j
+        tpar[k] = t
+        kn = kappa * mstar / (dt0 * dt0)
+        if cz[k, C_BOND] == B_BONDED:
+            ncont += 1
+            dsk = cz[k, C_DS] + ds
+            cz[k, C_DS] = dsk
+            dnp = g if g > 0.0 else 0.0
+            dm = np.sqrt(dnp * dnp + dsk * dsk)
+            rate = (dm - cz[k, C_DMP]) / dt
+            rate = rate if rate > 0.0 else 0.0
+            cz[k, C_DMP] = dm
+            cz[k, C_RATE] = rate
+            if cz[k, C_LATCH] > 0.0:
+                G = cz[k, C_GC]
+                reg = int(cz[k, C_REG])
+                df = czp[P_REG0 + 4 * reg + 3]
+            else:
+                G, reg, clamped, df = gc_law(czp, T_s[k], rate)
+                if clamped:
+                    nclamp += 1
+                    cz[k, C_CLAMP] += 1.0
+            dc = czp[P_RATIO] * df
+            K = 2.0 * G / (df * dc)
+            if latch_at >= 0.0 and cz[k, C_LATCH] == 0.0 and dm >= latch_at * dc:
+                cz[k, C_LATCH] = 1.0
+            D = 0.0
+            if not perfect:
+                dmax_old = cz[k, C_DMAX]
+                dmax = max(dmax_old, dm)
+                cz[k, C_DMAX] = dmax
+                D_old = cz[k, C_D]
+                D = max(D_old, damage_of(dmax, dc, df))
+                cz[k, C_D] = D
+                # fracture dissipation of the bilinear law after softening to delta_max:
+                # phi = K delta_c delta_max D A / 2 (area under the path minus the secant's), exact
+                cz[k, C_PHI] += 0.5 * K * dc * (min(dmax, df) * D - min(dmax_old, df) * D_old) * cz[k, C_AREA]
+            cz[k, C_GC] = G
+            cz[k, C_REG] = reg
+            A = cz[k, C_AREA]                    # the interface area the node bonded (fixed)
+            fcn = (1.0 - D) * K * dnp * A        # cohesive normal force (opening), N
+            fcs = (1.0 - D) * K * dsk * A        # cohesive shear force, N
+            cz[k, C_WORK] += 0.5 * (cz[k, C_TN] + fcn) * (dnp - cz[k, C_DNP]) + 0.5 * (cz[k, C_TS] + fcs) * ds
+            cz[k, C_TN] = fcn
+            cz[k, C_TS] = fcs
+            cz[k, C_DNP] = dnp
+            cz[k, C_STORED] = 0.5 * (1.0 - D) * K * (dnp * dnp + dsk * dsk) * A
+            fnk = -kn * g if g < 0.0 else 0.0    # hard contact in compression
+            ut[k] = 0.0
+            fn[k] = fnk
+            ft[k] = -fcs
+            fnorm = fnk - fcn
+            _push(f_contact, s, master, rigid, j, t, fnorm * nr_ - fcs * tr_, fnorm * nz_ - fcs * tz_)
+            if D >= 1.0:
+                cz[k, C_BOND] = B_FAILED
+                cz[k, C_STORED] = 0.0
+            elif K > 0.0:
+                kA = K * A
+                inv_dt2 = max(inv_dt2, kA / (4.0 * mstar))
+            continue
+        # not bonded: the frictional contact law
+        if g >= 0.0 or g < -search_depth:
+            fn[k] = 0.0
+            ft[k] = 0.0
+            ut[k] = 0.0
+            continue
+        ncont += 1
+        fnk = -kn * g
+        ftk, d = _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_share)
+        dissipated += d
+        fn[k] = fnk
+        ft[k] = ftk
+        _push(f_contact, s, master, rigid, j, t, fnk * nr_ + ftk * tr_, fnk * nz_ + ftk * tz_)
+        if cz[k, C_BOND] == B_NONE:
+            bond = True
+            if czp[P_THRESH] > 0.0:
+                if czp[P_PBOND] > 0.0 and fnk < czp[P_PBOND] * area[k]:
+                    bond = False
+                if czp[P_TBOND] > 0.0 and T_s[k] < czp[P_TBOND]:
+                    bond = False
+            if bond:
+                cz[k, C_BOND] = B_BONDED
+                cz[k, C_TBOND] = t_now
+                cz[k, C_AREA] = area[k]
+                ut[k] = 0.0
+    dt_lim = 1.0 / np.sqrt(inv_dt2) if inv_dt2 > 0.0 else 1e300
+    return dissipated, ncont, dt_lim, nclamp
 
 
 def tributary_areas(x: np.ndarray, surface: np.ndarray) -> np.ndarray:

@@ -9,7 +9,12 @@ which is consistent with central differences; the kinetic energy uses the full-s
 
 where E_internal = -W_stress (elastic strain energy + plastic dissipation), E_hourglass,
 E_bulk_viscosity and E_contact = -W_contact (penalty energy stored in the contact springs +
-frictional dissipation) are the negatives of the work of the corresponding nodal forces.
+frictional dissipation + the cohesive zone's stored and dissipated energy) are the negatives of
+the work of the corresponding nodal forces.  The cohesive zone's share is split by its own law
+(``impact.cohesive``): the stored energy of each bonded node's springs, the fracture energy
+(the damage dissipation of the law, integrated per node) and the work of the law itself while G_c
+changes with T_s and the separation rate; the fracture energy therefore contains no bulk-viscosity
+or other numerical dissipation.
 """
 from __future__ import annotations
 
@@ -17,6 +22,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from numba import njit
+
+from .cohesive import B_BONDED, C_BOND, C_WORK
 
 __all__ = ["EnergyAccount", "advance_velocities", "N_FORCE_GROUPS", "GROUPS", "IndependentEnergy",
            "independent_energy", "stored_energy_density", "eight_chain_energy", "svk_energy",
@@ -36,8 +43,11 @@ class EnergyAccount:
     frictional: float = 0.0
     hourglass: float = 0.0
     bulk_viscosity: float = 0.0
-    contact: float = 0.0          # penalty springs + friction (work of the contact forces)
+    contact: float = 0.0          # penalty springs + friction + cohesive zone (work of the contact forces)
     initial: float = 0.0
+    cohesive_stored: float = 0.0       # elastic energy of the bonded cohesive springs
+    cohesive_dissipated: float = 0.0   # fracture (damage) energy, from the law (impact.cohesive)
+    cohesive_law_change: float = 0.0   # work of a G_c that changes while elastic (impact.cohesive)
 
     @property
     def elastic(self) -> float:
@@ -46,8 +56,10 @@ class EnergyAccount:
 
     @property
     def contact_stored(self) -> float:
-        """Energy stored in the penalty/stick springs, J (contact work minus friction)."""
-        return self.contact - self.frictional
+        """Energy stored in the penalty/stick springs, J (contact work minus friction and minus
+        the cohesive zone's stored and dissipated energy)."""
+        return (self.contact - self.frictional - self.cohesive_stored - self.cohesive_dissipated
+                - self.cohesive_law_change)
 
     @property
     def total(self) -> float:
@@ -307,7 +319,13 @@ def independent_energy(sim, materials=None) -> IndependentEnergy:
         on = (pair.fn > 0) & (pair.gap < 0)
         if np.any(on):
             fn, g, ft = pair.fn[on], -pair.gap[on], pair.ft[on]
-            cs += 0.5 * float(np.sum(fn * g + ft ** 2 * g / fn))
+            stick = ft ** 2 * g / fn
+            if pair.cohesive:   # a bonded node's shear is its cohesive spring, counted below
+                stick = np.where(pair.extra_state[on, C_BOND] == B_BONDED, 0.0, stick)
+            cs += 0.5 * float(np.sum(fn * g + stick))
+        if pair.cohesive:
+            # cohesive springs (a field: (1-D) K delta^2 A / 2) and the fracture energy dissipated
+            cs += float(np.sum(pair.extra_state[:, C_WORK]))
     return IndependentEnergy(kinetic=ke, elastic=sum(by_body.values()),
                              plastic=float(sim.plastic_work.sum()),
                              frictional=float(sim.friction_work), hourglass=hg,

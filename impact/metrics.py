@@ -24,7 +24,8 @@ def impact_summary(sim, body: str | None = None, contact: int = 0) -> dict:
     v_i = -float(np.asarray(blk.body.velocity)[1])
     vz = h[f"{name}_vcm_z_m_per_s"]
     fn = h.get(f"contact{contact}_normal_force_N", np.zeros_like(t))
-    touching = fn > 0
+    holding = h.get(f"contact{contact}_holding_nodes", np.zeros_like(t))
+    touching = (fn > 0) | (holding > 0)     # in contact, or held by a bond in tension
     out = {"body": name, "impact_velocity_m_per_s": v_i, "end_time_s": float(t[-1]),
            "steps": int(sim.step_count)}
     if touching.any():
@@ -69,4 +70,51 @@ def impact_summary(sim, body: str | None = None, contact: int = 0) -> dict:
     out["max_abs_energy_balance_error"] = float(np.max(np.abs(h["energy_balance_error"])))
     out["wall_time_s"] = float(getattr(sim, "wall_time_s", 0.0))
     out["events"] = dict(sim.events)
+    adh = _adhesion_summary(sim, h, contact)
+    monitor = getattr(sim, "outcome_monitor", None)
+    outcome = monitor.outcome if monitor is not None else None
+    if outcome is None:
+        outcome = "rebound" if separated else ("bonded" if adh.get("bonded_nodes_end", 0) > 0 else "undecided")
+    out.update(outcome=outcome, bonded=outcome == "bonded",
+               settled_at_s=None if monitor is None else monitor.settled_at_s,
+               outcome_criterion=None if monitor is None else monitor.criterion())
+    out.update(adh)
+    return out
+
+
+def _adhesion_summary(sim, h, contact) -> dict:
+    """Outcome of a run with a cohesive zone: bonded or not, the bonded area fraction, the
+    interface temperature T_s and separation rate histories, the fracture energy, G_c clamping."""
+    if contact >= len(sim.contacts) or not sim.contacts[contact].cohesive:
+        return {}
+    from .cohesive import C_CLAMP, C_GC, C_LATCH, C_REG  # noqa: PLC0415
+    from .outcome import OutcomeMonitor  # noqa: PLC0415
+    pair = sim.contacts[contact]
+    cz = pair.extra_state
+    key = f"contact{contact}_"
+    holding = OutcomeMonitor.holding_nodes(cz)
+    area_hist = h[key + "bonded_area_m2"]
+    max_area = float(area_hist.max()) if area_hist.size else 0.0
+    latched = cz[:, C_LATCH] > 0
+    en = sim.energy()
+    out = {
+        "adhesion_model": pair.adhesion.name,
+        "bonded_nodes_end": int(np.count_nonzero(holding)),
+        "bonded_area_end_m2": float(area_hist[-1]) if area_hist.size else 0.0,
+        "bonded_area_max_m2": max_area,
+        "bonded_area_fraction": float(area_hist[-1] / max_area) if max_area > 0 else 0.0,
+        "cohesive_dissipation_J": en.cohesive_dissipated,
+        "cohesive_stored_J": en.cohesive_stored,
+        "gc_latched_J_per_m2": {"mean": float(cz[latched, C_GC].mean()) if latched.any() else None,
+                                "min": float(cz[latched, C_GC].min()) if latched.any() else None,
+                                "max": float(cz[latched, C_GC].max()) if latched.any() else None,
+                                "nodes": int(np.count_nonzero(latched)),
+                                "region_III_nodes": int(np.count_nonzero(latched & (cz[:, C_REG] == 1)))},
+        "gc_clamped_evaluations": int(cz[:, C_CLAMP].sum()),
+        "gc_clamped_nodes": int(np.count_nonzero(cz[:, C_CLAMP] > 0)),
+        "interface_history": {k: h[key + k].tolist() for k in
+                              ("bonded_nodes", "holding_nodes", "failed_nodes", "bonded_area_m2", "mean_T_s_K",
+                               "max_T_s_K", "mean_sep_rate_m_per_s", "max_damage")},
+    }
+    out["interface_history"]["time_s"] = h["time_s"].tolist()
     return out

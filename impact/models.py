@@ -17,6 +17,7 @@ __all__ = [
     "bar_on_wall",
     "taylor_bar",
     "make_material",
+    "make_adhesion",
     "from_config",
     "DEFAULT_FRICTION",
 ]
@@ -55,6 +56,19 @@ def make_material(spec):
     return spec
 
 
+def make_adhesion(spec):
+    """Adhesion model from a spec: None, an :class:`~impact.cohesive.AdhesionModel`, its dict
+    (``to_dict``), a preset name (``"table3"``) or the path of an adhesion JSON file."""
+    from .cohesive import PRESETS, AdhesionModel  # noqa: PLC0415
+    if spec is None or isinstance(spec, AdhesionModel):
+        return spec
+    if isinstance(spec, dict):
+        return AdhesionModel.from_dict(spec)
+    if isinstance(spec, str) and spec in PRESETS:
+        return PRESETS[spec]()
+    return AdhesionModel.from_json(spec)
+
+
 def _spec(material):
     """JSON-able spec of a material argument (objects cannot be rebuilt from a config)."""
     if isinstance(material, (str, dict, type(None))):
@@ -84,14 +98,15 @@ def particle_impact(velocity, diameter=16.4e-6, divisions=60, material="table2",
                     fine_width_factor=1.0, fine_depth_factor=0.4, growth=1.15,
                     temperature=293.0, gap_factor=0.01, hourglass=None, kappa=0.5,
                     dt_safety=0.9, history_every=10, energy_tolerance=0.05,
-                    energy_action="warn") -> Simulation:
+                    energy_action="warn", adhesion=None) -> Simulation:
     """Spherical particle (diameter D_p, ``divisions`` elements across) hitting the elastic
     substrate (Table 1 silicon, 500 x 500 µm, graded, matched size D_p/divisions at the contact)
     at ``velocity`` (m/s, along -z).  The particle starts ``gap_factor`` element sizes above it.
 
     ``material`` and ``substrate`` are specs for :func:`make_material`; the particle material
-    defaults to the bcpmat Table 2 preset.  Returns a ready :class:`Simulation`; its
-    ``config`` rebuilds it (checkpoint resume).
+    defaults to the bcpmat Table 2 preset.  ``adhesion``: an :class:`impact.cohesive.AdhesionModel`,
+    the path of an adhesion JSON file, a preset name (``"table3"``) or None (frictional contact
+    only).  Returns a ready :class:`Simulation`; its ``config`` rebuilds it (checkpoint resume).
     """
     v = _check_velocity(velocity)
     if isinstance(hourglass, (list, tuple)):
@@ -108,6 +123,8 @@ def particle_impact(velocity, diameter=16.4e-6, divisions=60, material="table2",
               "hourglass": None if hourglass is None else [hourglass.stiffness,
                                                            hourglass.viscous], "history_every": history_every,
               "energy_tolerance": energy_tolerance, "energy_action": energy_action}
+    adh = make_adhesion(adhesion)
+    config["adhesion"] = None if adh is None else adh.to_dict()
     mat = make_material(material)
     sub = silicon_table1() if substrate is None else make_material(substrate)
     h = D / divisions
@@ -117,7 +134,8 @@ def particle_impact(velocity, diameter=16.4e-6, divisions=60, material="table2",
                            growth=growth)
     bodies = [Body("particle", sphere, mat, velocity=(0.0, -v), temperature=temperature),
               Body("substrate", block, sub, temperature=temperature)]
-    contacts = [ContactSpec("particle", "substrate", friction=friction, kappa=kappa)]
+    contacts = [ContactSpec("particle", "substrate", friction=friction, kappa=kappa, adhesion=adh,
+                            velocity=v)]
     return Simulation(bodies, contacts, hourglass=hourglass or HourglassControl(),
                       dt_safety=dt_safety, history_every=history_every,
                       energy_tolerance=energy_tolerance, energy_action=energy_action,

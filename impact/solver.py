@@ -23,12 +23,15 @@ import scipy.sparse as sp
 
 from bcpmat.errors import BcpError, InputError
 
-from .contact import ContactPair, contact_kernel, contact_radius, tributary_areas
+from .contact import (ContactPair, cohesive_contact_kernel, contact_kernel, contact_radius,
+                      tributary_areas)
 from .element import (STATUS_INVERTED, compute_F, element_forces, element_forces_serial,
                       gather_forces, gather_forces_serial, hourglass_vectors, node_incidence,
                       reference_geometry)
+from .cohesive import B_BONDED, B_FAILED, C_BOND, C_D, C_PHI, C_RATE, C_STORED, C_WORK
 from .energy import N_FORCE_GROUPS, EnergyAccount, advance_velocities
 from .materials import MaterialPointFailure
+from .outcome import OutcomeMonitor
 from .mesh import Mesh
 
 __all__ = [
@@ -80,6 +83,8 @@ class ContactSpec:
     z_wall: float = 0.0
     friction: float = 0.0
     kappa: float = 0.5
+    adhesion: object = None       #: impact.cohesive.AdhesionModel (cohesive zone) or None
+    velocity: float = 0.0         #: impact velocity for an adhesion region rule "velocity"
 
 
 @dataclass
@@ -298,8 +303,24 @@ class Simulation:
             if spec.master is not None:
                 mi = self.body_index(spec.master)
                 master = self.bodies[mi].mesh.surface + self.blocks[mi].n0
-            self.contacts.append(ContactPair(slave, master, z_wall=spec.z_wall,
-                                             friction=spec.friction, kappa=spec.kappa))
+            pair = ContactPair(slave, master, z_wall=spec.z_wall, friction=spec.friction,
+                               kappa=spec.kappa, adhesion=spec.adhesion, velocity=spec.velocity)
+            if pair.cohesive:
+                # interface temperature of a slave node: mean of its body's elements around it
+                blk = self.blocks[si]
+                elems = np.arange(blk.e0, blk.e1)
+                rows, cols = [], []
+                lookup = {int(n): k for k, n in enumerate(slave)}
+                for e in elems:
+                    for n in self.conn[e]:
+                        k = lookup.get(int(n))
+                        if k is not None:
+                            rows.append(k)
+                            cols.append(e)
+                m = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(slave.size, self.n_elem))
+                deg = np.asarray(m.sum(axis=1)).ravel()
+                pair.temperature_map = sp.diags(1.0 / np.maximum(deg, 1.0)) @ m
+            self.contacts.append(pair)
 
     def _init_state(self):
         self.t = 0.0
@@ -333,6 +354,7 @@ class Simulation:
         self.heat_node = np.zeros(self.n_nodes)
         self.ke_body = np.zeros(len(self.bodies))
         self.history = {}
+        self.outcome_monitor = None
         self.snapshots = []
         self.events = {}
         self._energy_warned = False
@@ -419,18 +441,33 @@ class Simulation:
         self.heat_node[:] = 0.0
         self.f[3] = 0.0
         tm0 = _time.perf_counter()
+        dt_coh = 1e300
         for pair in self.contacts:
             master = pair.master if pair.master is not None else np.zeros(0, np.int64)
-            d, _ = contact_kernel(self.x, self.x_prev, self.mass, pair.slave, master, pair.rigid,
-                                  pair.z_wall, pair.kappa, self.dt0 if not first else 1.0,
-                                  pair.friction, pair.ut, pair.gap, pair.fn, pair.ft, pair.seg,
-                                  pair.tpar, self.f[3], self.heat_node, pair.heat_share, 1e30)
+            dt0 = self.dt0 if not first else 1.0
+            if pair.cohesive:
+                d, _, lim, ncl = cohesive_contact_kernel(
+                    self.x, self.x_prev, self.mass, pair.slave, master, pair.rigid, pair.z_wall,
+                    pair.kappa, dt0, pair.friction, pair.ut, pair.gap, pair.fn, pair.ft, pair.seg,
+                    pair.tpar, self.f[3], self.heat_node, pair.heat_share, 1e30, pair.extra_state,
+                    pair.adhesion_params, pair.temperature_map @ self.theta,
+                    tributary_areas(self.x, pair.slave), dt, self.t)
+                dt_coh = min(dt_coh, lim)
+                if ncl and "gc_clamped_first_at_s" not in self.events:
+                    self.events["gc_clamped_first_at_s"] = self.t
+            else:
+                d, _ = contact_kernel(self.x, self.x_prev, self.mass, pair.slave, master,
+                                      pair.rigid, pair.z_wall, pair.kappa, dt0, pair.friction,
+                                      pair.ut, pair.gap, pair.fn, pair.ft, pair.seg, pair.tpar,
+                                      self.f[3], self.heat_node, pair.heat_share, 1e30)
             self.friction_work += d
         self.timers[1] += _time.perf_counter() - tm0
         if self.friction_work > 0 and np.any(self.heat_node):
             dq = self._heat_map @ self.heat_node
             self.theta += dq / (self.elem_mass * self.cp)
-        self.dt = self.dt_safety * float(self.dt_elem.min())
+        dt_e = float(self.dt_elem.min())
+        # the cohesive springs add to the node frequencies: omega^2 <= omega_e^2 + omega_c^2
+        self.dt = self.dt_safety * (dt_e if dt_coh >= 1e299 else 1.0 / np.sqrt(dt_e ** -2 + dt_coh ** -2))
 
     def _strain_rate(self, blk, dt):
         """Equivalent strain rate sqrt(2/3 D':D') (1/s) per element from F_prev -> F_new."""
@@ -479,6 +516,15 @@ class Simulation:
             self._record_history()
         self.timers[2] += _time.perf_counter() - tm0
 
+    def _shorten_step(self, dt_short):
+        """Make the next step ``dt_short`` instead of ``self.dt``: the half-step velocity was set for
+        the full step, v^{n+1/2} = v^n + dt a^n / 2, so it is corrected to v^n + dt_short a^n / 2
+        (without this, every shortened step during contact loses energy)."""
+        a = self.f.sum(axis=0) / self.mass[:, None]
+        a[self.fixed] = 0.0
+        self.v_half -= 0.5 * (self.dt - dt_short) * a
+        self.dt = dt_short
+
     def timing(self) -> dict:
         """Wall time (s) since the model was built: all element kernels (``elements_s``), the
         material updates of each non-elastic body, contact, and whole steps (``step_total_s``)."""
@@ -491,11 +537,19 @@ class Simulation:
 
     def energy(self) -> EnergyAccount:
         """Current energy account (J)."""
+        coh_work = coh_stored = coh_phi = 0.0
+        for pair in self.contacts:
+            if pair.cohesive:
+                coh_work += float(pair.extra_state[:, C_WORK].sum())
+                coh_stored += float(pair.extra_state[:, C_STORED].sum())
+                coh_phi += float(pair.extra_state[:, C_PHI].sum())
         return EnergyAccount(
             kinetic=float(self.ke_body.sum()), internal=float(-self.work[0]),
             plastic=float(self.plastic_work.sum()), frictional=float(self.friction_work),
             hourglass=float(-self.work[1]), bulk_viscosity=float(-self.work[2]),
-            contact=float(-self.work[3]), initial=self.E0)
+            contact=float(-self.work[3]), initial=self.E0,
+            cohesive_stored=coh_stored, cohesive_dissipated=coh_phi,
+            cohesive_law_change=coh_work - coh_stored - coh_phi)
 
     # ------------------------------------------------------------------ histories
     def _hist(self, key, value):
@@ -536,6 +590,22 @@ class Simulation:
             area = tributary_areas(self.x, pair.slave)
             self._hist(f"contact{i}_radius_m",
                        contact_radius(self.x[pair.slave, 0], pair.fn, area, pair.gap))
+            if pair.cohesive:
+                cz = pair.extra_state
+                bonded = cz[:, C_BOND] == B_BONDED
+                holding = OutcomeMonitor.holding_nodes(cz)
+                self._hist(f"contact{i}_bonded_nodes", np.count_nonzero(bonded))
+                self._hist(f"contact{i}_holding_nodes", np.count_nonzero(holding))
+                self._hist(f"contact{i}_failed_nodes", np.count_nonzero(cz[:, C_BOND] == B_FAILED))
+                self._hist(f"contact{i}_bonded_area_m2", float(area[holding].sum()))
+                self._hist(f"contact{i}_bonded_radius_m",
+                           float(self.x[pair.slave[holding], 0].max()) if holding.any() else 0.0)
+                self._hist(f"contact{i}_max_damage", float(cz[bonded, C_D].max()) if bonded.any() else 0.0)
+                Ts = pair.temperature_map @ self.theta
+                self._hist(f"contact{i}_mean_T_s_K", float(Ts[bonded].mean()) if bonded.any() else float("nan"))
+                self._hist(f"contact{i}_max_T_s_K", float(Ts[bonded].max()) if bonded.any() else float("nan"))
+                self._hist(f"contact{i}_mean_sep_rate_m_per_s",
+                           float(cz[bonded, C_RATE].mean()) if bonded.any() else float("nan"))
         self._check_energy(en)
 
     def _normal_z(self, pair):
@@ -601,6 +671,8 @@ class Simulation:
         stop_when : callable(sim) -> bool, checked at history steps, ends the run early
         max_steps, wall_time_limit : safety limits (the run stops and says so in ``events``)
         """
+        if isinstance(stop_when, OutcomeMonitor):
+            self.outcome_monitor = stop_when
         t_end = float(t_end)
         if not np.isfinite(t_end) or t_end <= 0:
             raise InputError(f"end time must be positive, got {t_end!r}")
@@ -625,7 +697,7 @@ class Simulation:
         try:
             while self.t < t_end * (1 - 1e-12):
                 if self.t + self.dt > t_end:
-                    self.dt = t_end - self.t
+                    self._shorten_step(t_end - self.t)
                 self._rate_now = bool(snaps) and self.t + self.dt >= snaps[0] - 1e-15
                 self.step()
                 while snaps and self.t >= snaps[0] - 1e-15:

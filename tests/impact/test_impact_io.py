@@ -107,7 +107,8 @@ def test_cli_register_only_builds_parser():
     cli.register(sub)
     args = p.parse_args(["impact", "--velocity", "300", "--out", "x"])
     assert args.handler is cli.run_impact and args.mesh_divisions == 60
-    assert args.diameter_um == 16.4 and args.time_ns == 300.0 and args.friction == 0.3
+    assert args.diameter_um == 16.4 and args.time_ns is None and args.max_time_ns == 400.0
+    assert args.friction == 0.3 and args.adhesion is None
     heavy = {"numba", "matplotlib", "bcpmat.material"} & (set(sys.modules) - before)
     assert not heavy
 
