@@ -15,8 +15,43 @@ __all__ = ["register", "run_impact"]
 
 
 
+def _extend_params(subparsers) -> None:
+    """``bcp params --adhesion table3 --out A.json``: the adhesion presets join bcpmat's ``params``
+    command (bcpmat knows nothing of adhesion; this layer adds the option to its parser)."""
+    pr = subparsers.choices.get("params")
+    if pr is None:
+        return
+    pr.add_argument("--adhesion", metavar="PRESET",
+                    help="write an adhesion (cohesive-zone) preset instead of a material: 'table3' "
+                    "(paper Table 3, eqs. 12-19), or check an adhesion file with --check-adhesion")
+    pr.add_argument("--check-adhesion", metavar="A.json", help="validate an adhesion file and print it")
+    material_handler = pr.get_default("handler")
+
+    def handler(args):
+        if args.adhesion is None and args.check_adhesion is None:
+            return material_handler(args)
+        import json  # noqa: PLC0415
+
+        from .cohesive import PRESETS, AdhesionModel  # noqa: PLC0415
+        if args.check_adhesion is not None:
+            model = AdhesionModel.from_json(args.check_adhesion)
+        else:
+            if args.adhesion not in PRESETS:
+                raise InputError(f"--adhesion: unknown preset {args.adhesion!r}; available: {', '.join(PRESETS)}")
+            model = PRESETS[args.adhesion]()
+        if args.out:
+            print(f"wrote {model.to_json(args.out)}")
+        else:
+            print(json.dumps(model.to_dict(), indent=2))
+        return 0
+
+    pr.set_defaults(handler=handler)
+
+
 def register(subparsers) -> argparse.ArgumentParser:
-    """Add the ``impact`` sub-command."""
+    """Add the ``impact`` and ``sweep`` sub-commands (and the adhesion presets of ``bcp params``)."""
+    _extend_params(subparsers)
+    register_sweep(subparsers)
     p = subparsers.add_parser(
         "impact",
         help="axisymmetric explicit FE impact of a particle on a substrate",
@@ -66,6 +101,91 @@ def register(subparsers) -> argparse.ArgumentParser:
                    help="single-threaded kernels (default: timed automatic choice)")
     p.set_defaults(handler=run_impact)
     return p
+
+
+def register_sweep(subparsers) -> argparse.ArgumentParser:
+    """Add the ``sweep`` sub-command (the bonding window, paper Fig. 6b)."""
+    p = subparsers.add_parser(
+        "sweep", help="one impact per velocity in parallel: e(v), bonded or not, the bonding window",
+        description="Runs one impact per velocity (each until its outcome is settled), refines every "
+        "change of outcome by bisection and writes sweep.csv, bonding_window.json and the figures "
+        "(Figs. 6b, 16, 18, 19) to --out. An interrupted sweep resumes on the same --out.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--velocities", required=True, metavar="START:STOP:STEP",
+                   help="impact velocities in m/s: START:STOP:STEP (STOP included) or a comma list")
+    p.add_argument("--material", default="table2", help="particle material (as for bcp impact)")
+    p.add_argument("--adhesion", default=None, metavar="A.json",
+                   help="adhesion model (file or 'table3'); default: frictional contact only")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: CPU count)")
+    p.add_argument("--dask", default=None, metavar="local|ADDRESS",
+                   help="run on a Dask distributed cluster: 'local' (a LocalCluster of --workers) or a "
+                   "scheduler address (needs the 'dask' extra)")
+    p.add_argument("--diameter-um", type=float, default=16.4, help="particle diameter D_p (µm)")
+    p.add_argument("--mesh-divisions", type=int, default=60, help="elements across the particle")
+    p.add_argument("--friction", type=float, default=DEFAULT_FRICTION, help="Coulomb coefficient")
+    p.add_argument("--temperature", type=float, default=293.0, help="initial temperature (K)")
+    p.add_argument("--max-time-ns", type=float, default=400.0, help="cap of each run (ns)")
+    p.add_argument("--refine-steps", type=int, default=3, help="bisection steps per outcome change")
+    p.add_argument("--retry-failed", action="store_true", help="rerun velocities recorded as failed")
+    p.add_argument("--no-figures", action="store_true")
+    p.set_defaults(handler=run_sweep_cli)
+    return p
+
+
+def run_sweep_cli(args) -> int:
+    """Handler of ``bcp sweep``."""
+    from pathlib import Path  # noqa: PLC0415
+
+    from .models import make_adhesion  # noqa: PLC0415
+    from .sweep import parse_velocities, run_sweep  # noqa: PLC0415
+
+    vels = parse_velocities(args.velocities)
+    if args.mesh_divisions < 8:
+        raise InputError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers must be >= 1, got {args.workers}")
+    if not (args.diameter_um > 0):
+        raise InputError(f"--diameter-um must be positive, got {args.diameter_um}")
+    adhesion = None
+    if args.adhesion is not None:
+        if not Path(args.adhesion).exists() and args.adhesion != "table3":
+            raise FileNotFoundError(f"--adhesion: file {args.adhesion!r} not found")
+        adhesion = make_adhesion(args.adhesion)
+    executor, client, cluster = None, None, None
+    if args.dask is not None:
+        try:
+            from distributed import Client, LocalCluster  # noqa: PLC0415
+        except ImportError:
+            raise InputError("--dask needs dask and distributed: pip install 'bcp-impact[dask]'") from None
+        if args.dask == "local":
+            cluster = LocalCluster(n_workers=args.workers or 2, threads_per_worker=1, processes=True)
+            client = Client(cluster)
+        else:
+            client = Client(args.dask)
+        executor = client.get_executor()
+    try:
+        res = run_sweep(vels, args.out, material=_material_spec(args.material), adhesion=adhesion,
+                        divisions=args.mesh_divisions, diameter=args.diameter_um * 1e-6, friction=args.friction,
+                        temperature=args.temperature, max_time_ns=args.max_time_ns, workers=args.workers,
+                        executor=executor, refine_steps=args.refine_steps, retry_failed=args.retry_failed,
+                        figures=not args.no_figures)
+    finally:
+        if client is not None:
+            client.close()
+        if cluster is not None:
+            cluster.close()
+    w = res["window"]
+    fmt = (lambda key: "-" if w[key] is None else f"{w[key]:.1f} ± {w[key.replace('_m_per_s', '_uncertainty_m_per_s')]:.1f}")
+    print(f"bonding window: v_c1 = {fmt('v_c1_m_per_s')} m/s, v_c2 = {fmt('v_c2_m_per_s')} m/s "
+          f"({len(res['rows'])} runs, {w['wall_time_s']:.0f} s wall)")
+    for n in w["notes"]:
+        print(f"note: {n}")
+    failed = w["failed_velocities_m_per_s"]
+    if failed:
+        print(f"failed runs (see runs/*/failed.json): {', '.join(f'{v:g}' for v in failed)}")
+    print(f"wrote {Path(args.out) / 'sweep.csv'} and {Path(args.out) / 'bonding_window.json'}")
+    return 0
 
 
 def _material_spec(name: str):

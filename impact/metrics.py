@@ -73,8 +73,10 @@ def impact_summary(sim, body: str | None = None, contact: int = 0) -> dict:
     adh = _adhesion_summary(sim, h, contact)
     monitor = getattr(sim, "outcome_monitor", None)
     outcome = monitor.outcome if monitor is not None else None
-    if outcome is None:
+    if outcome is None and monitor is None:   # a fixed-time run: the state at its end
         outcome = "rebound" if separated else ("bonded" if adh.get("bonded_nodes_end", 0) > 0 else "undecided")
+    elif outcome is None:                     # the monitor did not settle before the cap
+        outcome = "undecided"
     out.update(outcome=outcome, bonded=outcome == "bonded",
                settled_at_s=None if monitor is None else monitor.settled_at_s,
                outcome_criterion=None if monitor is None else monitor.criterion())

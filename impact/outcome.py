@@ -11,9 +11,15 @@ and ends the run once either is certain:
   of 16 µm rings with a period of ~20 ns, but once nothing touches, no force can act on it again,
   so its centre-of-mass velocity is final; the wait only guards against a node that is about to
   touch again);
-* **bonded**: some nodes hold a bond, the particle's kinetic energy has fallen below ``ke_fraction``
-  (default 0.5 %) of the impact energy, no bonded node has failed during the last ``quiet_for_s``
-  (default 10 ns) and the particle is not moving away (|v_z| < ``v_fraction`` (2 %) of v_i).
+* **bonded**, either (a) the bond has pulled the rebounding particle back ``pullbacks`` times
+  (default 2: its centre-of-mass velocity turned from up to down while nodes held) without losing a
+  node since: the soft cohesive springs make a bonded particle bob on the interface (period
+  ~2 pi sqrt(m / (K A)), ~80 ns for the Table 3 law on a 16 µm particle) and every later pull has
+  less energy than the one the bond already survived, so it will not fail; or (b) for
+  ``quiet_for_s`` (default 10 ns) without a break, some nodes hold, the particle's kinetic energy
+  stays below ``ke_fraction`` (default 0.5 %) of the impact energy and its centre of mass is slow
+  (|v_z| < ``v_fraction`` (2 %) of v_i) (at the maximum compression the particle is slow only for
+  an instant before it rebounds).
 
 A particle that left the substrate but is pulled back by a stretched bond, or flies back towards
 it, is neither: the run goes on.  ``--time-ns`` (``t_end``) stays a cap: if neither is reached
@@ -39,12 +45,16 @@ class OutcomeMonitor:
     ke_fraction: float = 5e-3
     quiet_for_s: float = 10e-9
     v_fraction: float = 0.02
+    pullbacks: int = 2
     outcome: str | None = None
     settled_at_s: float | None = None
     _apart_since: float | None = field(default=None, repr=False)
     _quiet_since: float | None = field(default=None, repr=False)
     _failed: float = field(default=0.0, repr=False)
     _touched: bool = field(default=False, repr=False)
+    _pulls: int = field(default=0, repr=False)
+    _vz_prev: float | None = field(default=None, repr=False)
+    _failed_calm: float = field(default=0.0, repr=False)
 
     def __call__(self, sim) -> bool:
         h = sim.history
@@ -77,14 +87,24 @@ class OutcomeMonitor:
                 return self._settle("rebound", t)
         else:
             self._apart_since = None
-        # bonded: held, quiet, slow
+        # bonded (a): pulled back `pullbacks` times by the bond without losing a node
         if failed != self._failed:
             self._failed = failed
+            self._pulls = 0
+        if holding > 0 and self._vz_prev is not None and self._vz_prev > 0 >= vz:
+            self._pulls += 1
+        self._vz_prev = vz
+        if holding > 0 and self._pulls >= self.pullbacks:
+            return self._settle("bonded", t)
+        # bonded (b): held, slow and quiet for quiet_for_s without a break (at the maximum
+        # compression the particle is slow only for an instant before it rebounds)
+        calm = holding > 0 and ke < self.ke_fraction * E0 and abs(vz) < self.v_fraction * v_i
+        if not calm or self._pulls == 0 and failed != self._failed_calm:
+            self._quiet_since = None
+            self._failed_calm = failed
+        elif self._quiet_since is None:
             self._quiet_since = t
-        if self._quiet_since is None:
-            self._quiet_since = t
-        if (holding > 0 and ke < self.ke_fraction * E0 and abs(vz) < self.v_fraction * v_i
-                and t - self._quiet_since >= self.quiet_for_s):
+        if self._quiet_since is not None and t - self._quiet_since >= self.quiet_for_s:
             return self._settle("bonded", t)
         return False
 
@@ -96,7 +116,7 @@ class OutcomeMonitor:
     def criterion(self) -> dict:
         """The criterion's settings (for the summary)."""
         return {"separated_for_s": self.separated_for_s, "ke_fraction": self.ke_fraction,
-                "quiet_for_s": self.quiet_for_s, "v_fraction": self.v_fraction}
+                "quiet_for_s": self.quiet_for_s, "v_fraction": self.v_fraction, "pullbacks": self.pullbacks}
 
     @staticmethod
     def holding_nodes(extra_state) -> np.ndarray:

@@ -22,6 +22,10 @@ __all__ = [
     "write_pvd",
     "plot_field_panels",
     "plot_runs",
+    "plot_panels",
+    "run_panel",
+    "save_panel",
+    "load_panel",
     "plot_histories",
     "plot_strain_rate",
     "write_outputs",
@@ -140,58 +144,84 @@ def plot_field_panels(sim, snapshots, field, path, body="particle", with_substra
                      grey_above=grey_above, cmap=cmap, zoom=zoom)
 
 
+def run_panel(sim, snap, label, body="particle", with_substrate=True, fields=None) -> dict:
+    """What one panel of a field picture needs, as plain arrays (so a sweep's worker can save it):
+    ``label``; ``particle``: the deformed particle elements (n, 4, 2) in µm; ``fields``: their
+    element values; ``substrate``: the substrate elements within two particle diameters of the
+    contact (µm) or an empty array; ``D_um``: the particle's initial diameter."""
+    bi = sim.body_index(body)
+    cells = np.flatnonzero(sim.elem_body == bi)
+    x = snap["x"] * 1e6
+    D = 2e6 * float(sim.bodies[bi].mesh.nodes[:, 0].max())
+    fields = fields or [k for k in FIELD_LABELS if k in snap]
+    out = {"label": label, "particle": _polys(sim, x, cells), "D_um": D,
+           "fields": {f: np.asarray(snap[f])[cells] for f in fields}, "substrate": np.zeros((0, 4, 2))}
+    if with_substrate and len(sim.bodies) > 1:
+        others = np.flatnonzero(sim.elem_body != bi)
+        poly = _polys(sim, x, others)
+        zp = x[sim.conn[cells], 1].min()
+        near = (poly[:, :, 0].min(axis=1) < 2 * D) & (poly[:, :, 1].max(axis=1) > zp - 2 * D)
+        out["substrate"] = poly[near]
+    return out
+
+
 def plot_runs(items, field, path, body="particle", with_substrate=True, vmin=None, vmax=None,
               grey_above=None, cmap="jet", zoom=1.6) -> Path:
     """Panels of (simulation, snapshot, label) triples on one colour scale, e.g. the particle
     temperature 100 ns after impact for several impact velocities with T > T_g grey (paper
     Fig. 19): ``plot_runs([(sim_v, snap_v, f"{v} m/s"), ...], "temperature_K", "fig19.png",
     grey_above=378.0)``."""
+    panels = [run_panel(sim, snap, label, body, with_substrate, [field]) for sim, snap, label in items]
+    return plot_panels(panels, field, path, vmin=vmin, vmax=vmax, grey_above=grey_above, cmap=cmap,
+                       zoom=zoom)
+
+
+def plot_panels(panels, field, path, vmin=None, vmax=None, grey_above=None, cmap="jet",
+                zoom=1.6) -> Path:
+    """Draw :func:`run_panel` dicts side by side on one colour scale, each particle mirrored about
+    the axis (paper Figs. 16, 17, 19); ``grey_above`` paints values above a threshold grey."""
     import matplotlib  # noqa: PLC0415
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt  # noqa: PLC0415
     from matplotlib.collections import PolyCollection  # noqa: PLC0415
 
-    cells_of = []
-    vals = []
-    for sim, snap, _ in items:
-        bi = sim.body_index(body)
-        cells = np.flatnonzero(sim.elem_body == bi)
-        cells_of.append(cells)
-        vals.append(np.asarray(snap[field])[cells])
+    vals = [np.asarray(p["fields"][field]) for p in panels]
     lo = min(v.min() for v in vals) if vmin is None else vmin
     hi = max(v.max() for v in vals) if vmax is None else vmax
     top = grey_above if grey_above is not None else hi
     if top <= lo:
         top = lo + 1e-12 * max(abs(lo), 1.0)
-    n = len(items)
+    n = len(panels)
     fig, axes = plt.subplots(1, n, figsize=(2.4 * n + 1.4, 3.0), squeeze=False,
                              layout="constrained")
     cm = plt.get_cmap(cmap)
     if grey_above is not None:
         cm = cm.with_extremes(over="0.6")
     pc = None
-    for ax, (sim, snap, label), cells, v in zip(axes[0], items, cells_of, vals):
-        bi = sim.body_index(body)
-        D = 2 * sim.bodies[bi].mesh.nodes[:, 0].max()
-        x = snap["x"] * 1e6
+    for ax, p, v in zip(axes[0], panels, vals):
+        poly = np.asarray(p["particle"])
         for mirror in (False, True):
-            pc = PolyCollection(_polys(sim, x, cells, mirror), array=v, cmap=cm,
-                                edgecolors="face", linewidths=0.15)
+            q = poly.copy()
+            if mirror:
+                q[..., 0] *= -1.0
+            pc = PolyCollection(q, array=v, cmap=cm, edgecolors="face", linewidths=0.15)
             pc.set_clim(lo, top)
             ax.add_collection(pc)
-        if with_substrate and len(sim.bodies) > 1:
-            others = np.flatnonzero(sim.elem_body != bi)
+        sub = np.asarray(p["substrate"])
+        if sub.size:
             for mirror in (False, True):
-                ax.add_collection(PolyCollection(_polys(sim, x, others, mirror),
-                                                 facecolors="0.85", edgecolors="0.7",
-                                                 linewidths=0.1))
-        half = zoom * D * 1e6 / 2 * 1.2
-        z0 = min(0.0, x[sim.conn[cells], 1].min())  # follow a rebounding particle
-        z0 = x[sim.conn[cells], 1].min() if z0 >= 0.0 else z0
+                q = sub.copy()
+                if mirror:
+                    q[..., 0] *= -1.0
+                ax.add_collection(PolyCollection(q, facecolors="0.85", edgecolors="0.7", linewidths=0.1))
+        D = float(p["D_um"])
+        half = zoom * D / 2 * 1.2
+        z0 = min(0.0, poly[..., 1].min())  # follow a rebounding particle
+        z0 = poly[..., 1].min() if z0 >= 0.0 else z0
         ax.set_xlim(-half, half)
-        ax.set_ylim(z0 - 0.25 * D * 1e6, z0 + 1.1 * D * 1e6)
+        ax.set_ylim(z0 - 0.25 * D, z0 + 1.1 * D)
         ax.set_aspect("equal")
-        ax.set_title(label, fontsize=9)
+        ax.set_title(str(p["label"]), fontsize=9)
         ax.set_xlabel("r (µm)")
     axes[0][0].set_ylabel("z (µm)")
     fig.colorbar(pc, ax=axes[0].tolist(), label=FIELD_LABELS.get(field, field), shrink=0.85,
@@ -199,6 +229,21 @@ def plot_runs(items, field, path, body="particle", with_substrate=True, vmin=Non
     fig.savefig(path, dpi=150)
     plt.close(fig)
     return Path(path)
+
+
+def save_panel(panel: dict, path) -> Path:
+    """Write a :func:`run_panel` dict to ``.npz`` (plain arrays)."""
+    arrays = {"particle": panel["particle"], "substrate": panel["substrate"],
+              "D_um": np.array(panel["D_um"]), "label": np.array(str(panel["label"]))}
+    arrays.update({f"field_{k}": v for k, v in panel["fields"].items()})
+    np.savez_compressed(path, **arrays)
+    return Path(path)
+
+
+def load_panel(path) -> dict:
+    with np.load(path, allow_pickle=False) as z:
+        return {"particle": z["particle"], "substrate": z["substrate"], "D_um": float(z["D_um"]),
+                "label": str(z["label"]), "fields": {k[6:]: z[k] for k in z.files if k.startswith("field_")}}
 
 
 def plot_histories(sim, path, body="particle") -> Path:
