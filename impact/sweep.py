@@ -52,19 +52,19 @@ def parse_velocities(text: str) -> list[float]:
     if not text:
         raise InputError("--velocities is empty; give START:STOP:STEP (e.g. 50:600:25) or a list 100,300,500")
     try:
-        if ":" in text:
-            parts = [float(x) for x in text.split(":")]
-            if len(parts) != 3:
-                raise ValueError
-            a, b, step = parts
-            if not (step > 0 and b >= a):
-                raise InputError(f"--velocities {text!r}: need START <= STOP and STEP > 0")
-            n = int(math.floor((b - a) / step + 1e-9)) + 1
-            vals = [a + i * step for i in range(n)]
-        else:
-            vals = [float(x) for x in text.split(",") if x.strip()]
+        parts = [float(x) for x in (text.split(":") if ":" in text else text.split(",")) if x.strip()]
     except ValueError:
-        raise InputError(f"--velocities {text!r} is not START:STOP:STEP or a comma list of numbers") from None
+        parts = None
+    if parts is None or (":" in text and len(parts) != 3):
+        raise InputError(f"--velocities {text!r} is not START:STOP:STEP or a comma list of numbers")
+    if ":" in text:
+        a, b, step = parts
+        if not (step > 0 and b >= a and math.isfinite(a) and math.isfinite(b)):
+            raise InputError(f"--velocities {text!r}: need START <= STOP and STEP > 0")
+        n = int(math.floor((b - a) / step + 1e-9)) + 1
+        vals = [a + i * step for i in range(n)]
+    else:
+        vals = parts
     bad = [v for v in vals if not (math.isfinite(v) and v > 0)]
     if bad or not vals:
         raise InputError(f"--velocities {text!r}: every velocity must be a positive number of m/s (got {bad or vals})")
