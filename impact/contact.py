@@ -267,14 +267,16 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
 
     Returns
     -------
-    (friction dissipated [J], n_contact, stable step limit of the cohesive springs [s],
-     number of clamped G_c evaluations in this step)
+    (friction dissipated [J], n_contact, stable step limit of the cohesive springs [s]: 2/omega
+     with omega^2 the Gershgorin bound of the springs' stiffness over the lumped masses of the
+     slave and master nodes, number of clamped G_c evaluations in this step)
     """
     ns = slave.shape[0]
     dissipated = 0.0
     ncont = 0
     nclamp = 0
-    inv_dt2 = 0.0
+    omega2 = 0.0                               # Gershgorin bound of the springs' frequencies
+    row_m = np.zeros(master.shape[0])          # spring row sums on the master nodes
     perfect = czp[P_PERFECT] > 0.0
     latch_at = czp[P_LATCH]            # latch once delta_m >= latch_at * delta_c (< 0: never)
     for k in range(ns):
@@ -346,8 +348,13 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
                 cz[k, C_BOND] = B_FAILED
                 cz[k, C_STORED] = 0.0
             elif K > 0.0:
+                # the spring k couples the slave with the two segment ends (weights 1-t, t): its row
+                # sum is 2k on the slave and 2k (1-t), 2k t on the master nodes
                 kA = K * A
-                inv_dt2 = max(inv_dt2, kA / (4.0 * mstar))
+                omega2 = max(omega2, 2.0 * kA / mass[s])
+                if not rigid:
+                    row_m[j] += 2.0 * kA * (1.0 - t)
+                    row_m[j + 1] += 2.0 * kA * t
             continue
         # not bonded: the frictional contact law
         if g >= 0.0 or g < -search_depth:
@@ -374,7 +381,10 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
                 cz[k, C_TBOND] = t_now
                 cz[k, C_AREA] = area[k]
                 ut[k] = 0.0
-    dt_lim = 1.0 / np.sqrt(inv_dt2) if inv_dt2 > 0.0 else 1e300
+    for q in range(master.shape[0]):
+        if row_m[q] > 0.0:
+            omega2 = max(omega2, row_m[q] / mass[master[q]])
+    dt_lim = 2.0 / np.sqrt(omega2) if omega2 > 0.0 else 1e300
     return dissipated, ncont, dt_lim, nclamp
 
 
