@@ -57,6 +57,9 @@ __all__ = [
     "REPLICATE_TEMPERATURE_TOL_K",
     "REPLICATE_RATE_FACTOR",
     "load_testset",
+    "read_csv_checked",
+    "numeric_column",
+    "require_columns",
     "load_curve_file",
     "save_testset",
     "add_curve",
@@ -306,7 +309,10 @@ def _is_file(path: Path) -> bool:
         return False
 
 
-def _read_csv(path: Path) -> pd.DataFrame:
+def read_csv_checked(path: Path) -> pd.DataFrame:
+    """Read a CSV file as text cells (every loader of ``fits`` uses it): a missing, empty,
+    non-UTF-8 or malformed file, or a duplicated column, is a :class:`TestSetError` naming the file
+    and the row."""
     if not _is_file(path):
         raise TestSetError("file not found", file=path)
     raw = path.read_bytes()
@@ -344,7 +350,7 @@ def _read_csv(path: Path) -> pd.DataFrame:
     return df
 
 
-def _numeric_column(df: pd.DataFrame, col: str, path: Path) -> np.ndarray:
+def numeric_column(df: pd.DataFrame, col: str, path: Path) -> np.ndarray:
     """Parse a column as finite floats; error names the first bad cell."""
     out = np.empty(len(df))
     for i, cell in enumerate(df[col].tolist()):
@@ -361,7 +367,7 @@ def _numeric_column(df: pd.DataFrame, col: str, path: Path) -> np.ndarray:
     return out
 
 
-def _require_columns(df: pd.DataFrame, cols: Sequence[str], path: Path):
+def require_columns(df: pd.DataFrame, cols: Sequence[str], path: Path):
     for c in cols:
         if c not in df.columns:
             raise TestSetError(f"missing column; the file has {list(df.columns)}",
@@ -378,24 +384,24 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
     """
     path = Path(path)
     name = display_name or str(path)
-    df = _read_csv(path)
+    df = read_csv_checked(path)
     if len(df) == 0:
         raise TestSetError("no data rows", file=name)
     cols = set(df.columns)
     has_true = {"true_strain", "true_stress_MPa"} & cols
     has_eng = {"eng_strain", "eng_stress_MPa"} & cols
     if has_true:
-        _require_columns(df, ["true_strain", "true_stress_MPa"], name)
+        require_columns(df, ["true_strain", "true_stress_MPa"], name)
         strain_col, stress_col, eng = "true_strain", "true_stress_MPa", False
     elif has_eng:
-        _require_columns(df, ["eng_strain", "eng_stress_MPa"], name)
+        require_columns(df, ["eng_strain", "eng_stress_MPa"], name)
         strain_col, stress_col, eng = "eng_strain", "eng_stress_MPa", True
     else:
         raise TestSetError("missing column: need true_strain and true_stress_MPa "
                            f"(or eng_strain and eng_stress_MPa); the file has {list(df.columns)}",
                            file=name, row=1, column="true_strain")
-    strain = _numeric_column(df, strain_col, name)
-    stress = _numeric_column(df, stress_col, name)
+    strain = numeric_column(df, strain_col, name)
+    stress = numeric_column(df, stress_col, name)
     neg = np.flatnonzero(strain < 0)
     if neg.size:
         i = int(neg[0])
@@ -435,7 +441,7 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
                            row=i + 2, column=stress_col)
     time_s = None
     if "time_s" in cols:
-        time_s = _numeric_column(df, "time_s", name)
+        time_s = numeric_column(df, "time_s", name)
         bad = np.flatnonzero(np.diff(time_s) <= 0)
         if bad.size:
             i = int(bad[0]) + 1
@@ -443,7 +449,7 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
                                f"{time_s[i]:g})", file=name, row=i + 2, column="time_s")
     point_weight = None
     if "point_weight" in cols:
-        point_weight = _numeric_column(df, "point_weight", name)
+        point_weight = numeric_column(df, "point_weight", name)
         bad = np.flatnonzero(point_weight < 0)
         if bad.size:
             i = int(bad[0])
@@ -465,15 +471,15 @@ def _manifest_rows(folder: Path):
     path = folder / MANIFEST_NAME
     if not folder.is_dir():
         raise TestSetError("test-set folder not found", file=folder)
-    df = _read_csv(path)
-    _require_columns(df, MANIFEST_REQUIRED, path)
+    df = read_csv_checked(path)
+    require_columns(df, MANIFEST_REQUIRED, path)
     if len(df) == 0:
         raise TestSetError("manifest has no rows", file=path)
     return path, df
 
 
 def _positive(df, col, path, *, allow_zero=False) -> np.ndarray:
-    v = _numeric_column(df, col, path)
+    v = numeric_column(df, col, path)
     bad = np.flatnonzero(v < 0) if allow_zero else np.flatnonzero(v <= 0)
     if bad.size:
         i = int(bad[0])
