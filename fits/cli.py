@@ -18,6 +18,7 @@ def register(subparsers) -> None:
     _register_shpb(subparsers)
     _register_fit(subparsers)
     _register_diagnose(subparsers)
+    _register_fit_adhesion(subparsers)
 
 
 # ------------------------------------------------------------------------------- fit
@@ -237,4 +238,65 @@ def _run_shpb(args) -> int:
         png = Path(args.out) / f"{test_id}_reduction.png"
         shpb.plot_reduction(res, png, title=f"{test_id}: {rec.setup.sample}")
         print(f"  figure {png}")
+    return 0
+
+
+# ------------------------------------------------------------------------------- fit-adhesion
+def _register_fit_adhesion(subparsers) -> None:
+    p = subparsers.add_parser(
+        "fit-adhesion", help="calibrate G_c(T_s, rate) (eq. 19, Table 3) against measured impact outcomes",
+        description="For every measured rebound find the constant G_c that reproduces its coefficient of "
+        "restitution in the impact simulation, record the interface temperature and separation rate, fit "
+        "eq. 19 per region (lmfit; standard errors, R^2, p), and for every bonded impact the least G_c that "
+        "keeps it bonded. Writes gc_targets.csv, eq19_fit.json, adhesion_fitted.json and report.md to --out. "
+        "See docs/calibration.md ('Adhesion').",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("testset", metavar="IMPACTS.csv", help="impact test set (docs/data.md, 'Impact test sets')")
+    p.add_argument("--material", default="table2", metavar="PARAMS.json",
+                   help="fitted particle material (bcpmat parameter file) or 'table2'")
+    p.add_argument("--adhesion", default="table3", metavar="A.json",
+                   help="adhesion model giving delta_f per region, delta_c/delta_f and the bonding rule")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    p.add_argument("--mesh-divisions", type=int, default=60, help="elements across the particle")
+    p.add_argument("--diameter-um", type=float, default=16.4, help="particle diameter unless the row gives one")
+    p.add_argument("--max-time-ns", type=float, default=400.0, help="cap of each impact run (ns)")
+    p.add_argument("--e-tol", type=float, default=0.001, help="tolerance on the reproduced e")
+    p.add_argument("--e-std", type=float, default=0.01,
+                   help="measurement uncertainty of e where the test set has no e_std column")
+    p.add_argument("--no-direct", action="store_true",
+                   help="stop at the paper's two-stage estimate (skip the direct fit of c1-c3 to the measured e)")
+    p.add_argument("--direct-max-nfev", type=int, default=40, help="evaluations of the direct fit per region")
+    p.set_defaults(handler=_run_fit_adhesion)
+
+
+def _run_fit_adhesion(args) -> int:
+    from pathlib import Path
+
+    from .adhesion import SearchSettings, calibrate_adhesion, format_table3
+    from .impact_testset import load_impact_testset
+
+    ts = load_impact_testset(args.testset)
+    if args.mesh_divisions < 8:
+        raise InputError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
+    if not (args.e_tol > 0):
+        raise InputError(f"--e-tol must be > 0, got {args.e_tol}")
+    if not (args.e_std > 0):
+        raise InputError(f"--e-std must be > 0, got {args.e_std}")
+    material = args.material
+    if material != "table2" and not Path(material).exists():
+        raise FileNotFoundError(f"--material: file {material!r} not found")
+    if args.adhesion != "table3" and not Path(args.adhesion).exists():
+        raise FileNotFoundError(f"--adhesion: file {args.adhesion!r} not found")
+    print(f"fitting eq. 19 to {len(ts)} impacts of {ts.name} ...", flush=True)
+    res = calibrate_adhesion(ts, str(Path(material).resolve()) if material != "table2" else material, args.out,
+                             adhesion=args.adhesion, divisions=args.mesh_divisions, diameter=args.diameter_um * 1e-6,
+                             max_time_ns=args.max_time_ns, workers=args.workers,
+                             settings=SearchSettings(e_tol=args.e_tol, e_std=args.e_std), direct=not args.no_direct,
+                             direct_max_nfev=args.direct_max_nfev)
+    print(format_table3(res["fits"]))
+    for b in res["region_II_required_G_c_J_per_m2"]:
+        print(f"region II {b['test_id']} ({b['velocity_m_per_s']:g} m/s): the interface held >= {b['G_c']:.4g} J/m^2 "
+              f"({b['status']})")
+    print(f"{res['n_simulations']} simulations in {res['wall_time_s']:.0f} s; wrote {args.out}")
     return 0

@@ -1,0 +1,363 @@
+"""Hidden-effect trials for the diagnosis benchmark: campaign designs, truths, noise, baselines.
+
+Nothing here imports the diagnostics or bcpmat's simulation code: curves come from the reference
+simulator (``refsim``, scipy ``solve_ivp``), the hidden effects are ``refsim``'s own functional forms
+(different from every catalogue form, see ``ALT`` and ``NOVEL``), and the noise is drawn here.  Only
+the test-set objects (``fits.testset.Curve``/``TestSet``, the data format) and the parameter-file
+object of the baseline (``bcpmat.params.MaterialParameters``, what a user hands to ``bcp diagnose``)
+come from the toolkit.
+
+A trial (``draw_trial(seed, kind, effect)``, deterministic in its seed):
+
+design (like a real campaign, 4-8 curves)
+    one to three temperatures (293 K and 253/273/313/333 K); two or three quasi-static compression
+    rates (1e-4..1e-1 1/s) at 293 K and one or two at each other temperature; Hopkinson-bar
+    compression (1e3..5e3 1/s, adiabatic, to 0.25-0.5 strain, 50-90 points, a loading ramp of 5-15 us
+    in half of them, followed through ``time_s``; the first 0.01-0.02 strain masked by
+    ``point_weight = 0`` in half, as an equilibrium window would) in most trials; an intermediate-rate
+    test (1-100 1/s, adiabatic) in some; quasi-static tension to 0.15-0.35 in some (most when the hidden
+    effect is pressure dependence); replicate specimens (2-3 curves at one or two conditions,
+    ``replicate_group``) in about a third.  Thermal condition explicit: isothermal below 1 1/s,
+    adiabatic from 1 1/s.
+truth
+    Table 2 with every base parameter jittered (``_jitter_truth``), in some trials without yield
+    evolution (f1 = f2 = 1), without temperature dependence of flow (q = 0) or without heating
+    (beta = 0), plus the hidden effect(s).
+noise (one of four types per trial, ``NOISE_TYPES``)
+    ``white``: white only (0.2-0.8 %);  ``correlated``: white + an Ornstein-Uhlenbeck error along the
+    strain path, 0.4-1.2 % with correlation length 0.02-0.3 (log-uniform);  ``scatter``: white +
+    specimen-to-specimen scale scatter, std 1-3 %;  ``mixed``: all three (scatter 0-3 %).  Except
+    for ``white``, Hopkinson records ring at the start: a damped oscillation of 2-6 % decaying over
+    0.01-0.03 strain.
+baseline (what the user hands to the diagnosis)
+    the truth's base parameters without the hidden effects, *all* perturbed as a previous fit would
+    leave them (``_previous_fit``: the well-identified ones by ~10 %, the weakly identified ones by
+    3-10 %); a hidden base-model effect is switched off in it (yield evolution f1 = f2 = 1; heating
+    beta = 0; temperature dependence q = 0).
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import refsim  # noqa: E402
+
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "NOVEL", "NOISE_TYPES", "baseline_params"]
+
+#: alternative generating forms -> the catalogue effect that should be named
+ALT = {"beta_rising": "thermal_softening", "yield_rational": "yield_evolution",
+       "arrhenius_flow": "temperature_dependent_flow", "pressure_additive": "pressure_dependent_flow",
+       "network_exp_temperature": "network_temperature", "eyring_beta": "second_flow_process",
+       "conduction_loss": "partial_adiabatic", "rate_power_modulus": "rate_dependent_modulus",
+       "maxwell_network": "viscous_network"}
+#: effects outside the catalogue (right answer: ``unexplained``)
+NOVEL = ("mullins_damage", "rate_locking", "back_stress")
+NOISE_TYPES = ("white", "correlated", "scatter", "mixed")
+
+
+@dataclass
+class CurveDesign:
+    test_id: str
+    mode: str
+    rate: float
+    temperature: float
+    thermal: str
+    strain_max: float
+    n_points: int
+    ramp_s: float = 0.0
+    mask_strain: float = 0.0
+    replicate_group: str = ""
+
+
+@dataclass
+class Trial:
+    seed: int
+    kind: str                     #: null, alt, novel, two
+    hidden: list                  #: [(refsim effect, {param: value})]
+    expected: list                #: acceptable top effects, or ["adequate"] / ["unexplained"]
+    design: list
+    noise_type: str
+    noise: dict                   #: white, corr, ell, scatter, ringing
+    truth_values: dict
+    truth_effects: dict
+    baseline_values: dict
+    variant: str = "table2"
+    info: dict = field(default_factory=dict)
+
+    def describe(self) -> str:
+        h = ", ".join(f"{n}({', '.join(f'{k}={v:.3g}' for k, v in d.items())})" for n, d in self.hidden) or "none"
+        nz = self.noise
+        reps = len({d.replicate_group for d in self.design if d.replicate_group})
+        return (f"seed {self.seed} {self.kind}: hidden {h}; {len(self.design)} curves ({reps} replicate groups), "
+                f"{self.variant}; noise {self.noise_type}: white {100 * nz['white']:.2f}%, corr {100 * nz['corr']:.2f}% "
+                f"(ell {nz['ell']:.3f}), scatter {100 * nz['scatter']:.2f}%, ringing {100 * nz['ringing']:.1f}%")
+
+
+# ------------------------------------------------------------------------------ hidden effects
+def _magnitude(rng, name):
+    u = rng.uniform
+    return {
+        "beta_rising": {"beta_inf": u(0.7, 1.0), "e_beta": u(0.02, 0.15)},
+        "yield_rational": {"A_y": u(0.15, 0.5), "e_y": u(0.02, 0.08), "H_y": u(0.2, 1.0)},
+        "arrhenius_flow": {"A_arr": u(0.6, 2.0)},
+        "pressure_additive": {"alpha_add": u(0.08, 0.25)},
+        "network_exp_temperature": {"a_exp": u(1.0, 3.0)},
+        "eyring_beta": {"s_b": u(1e6, 5e6), "log10_gdot_b": u(1.0, 3.0)},
+        "conduction_loss": {"c_loss": u(0.5, 5.0)},
+        "rate_power_modulus": {"c_pow": u(0.05, 0.3)},
+        "maxwell_network": {"G_M": 10 ** u(7.5, 8.7), "t_M": 10 ** u(-5.0, -4.0)},
+        "mullins_damage": {"D_m": u(0.3, 0.7), "lam_d": u(0.1, 0.4)},
+        "rate_locking": {"c_lock": u(0.1, 0.3)},
+        "back_stress": {"H_b": u(5e6, 15e6), "A_b": u(5.0, 20.0)},
+    }[name]
+
+
+# ------------------------------------------------------------------------------ design
+def _design(rng, effect_names, n_max=8):
+    need_tension = any(e == "pressure_additive" for e in effect_names)
+    need_temps = any(e in ("arrhenius_flow", "network_exp_temperature") for e in effect_names)
+    need_mid = any(e == "conduction_loss" for e in effect_names)
+    n_T = int(rng.choice([1, 2, 3], p=[0.4, 0.4, 0.2]))
+    if need_temps:
+        n_T = max(n_T, 2)
+    others = [float(T) for T in rng.choice([253.0, 273.0, 313.0, 333.0], size=n_T - 1, replace=False)]
+    qs = sorted(float(r) for r in rng.choice([1e-4, 1e-3, 1e-2, 1e-1], size=int(rng.integers(2, 4)), replace=False))
+    cur = []
+    e_qs = float(rng.uniform(0.4, 0.9))
+    for r in qs:
+        cur.append(("compression", r, 293.0, e_qs, int(rng.integers(20, 41))))
+    for T in others:
+        for r in rng.choice(qs, size=int(rng.integers(1, 3)), replace=False):
+            cur.append(("compression", float(r), T, e_qs, int(rng.integers(20, 41))))
+    hop = []
+    if rng.random() < 0.85:
+        hop = sorted(rng.choice([1e3, 2e3, 3e3, 5e3], size=int(rng.integers(1, 3)), replace=False))
+    e_hop = float(rng.uniform(0.25, 0.5))
+    for r in hop:
+        cur.append(("compression", float(r), 293.0, e_hop, int(rng.integers(50, 91))))
+    if need_mid or rng.random() < 0.3:
+        cur.append(("compression", float(rng.choice([1.0, 10.0, 100.0])), 293.0, e_qs, int(rng.integers(30, 41))))
+    if need_tension and rng.random() < 0.8 or (not need_tension and rng.random() < 0.3):
+        e_t = float(rng.uniform(0.15, 0.35))
+        for r in qs[:int(rng.integers(1, 3))]:
+            cur.append(("tension", float(r), 293.0, e_t, int(rng.integers(20, 41))))
+    # at most 7 curves before replicates: drop surplus curves, keeping two quasi-static rates at
+    # 293 K, one curve per other temperature, one Hopkinson record, the tension and intermediate tests
+    def droppable():
+        at293 = [k for k, c in enumerate(cur) if c[0] == "compression" and c[2] == 293.0 and c[1] < 1.0]
+        per_T = {}
+        for k, c in enumerate(cur):
+            if c[2] != 293.0:
+                per_T.setdefault(c[2], []).append(k)
+        dyn = [k for k, c in enumerate(cur) if c[1] >= 1e2]
+        return ((at293[2:] if len(at293) > 2 else []) + [k for v in per_T.values() for k in v[1:]]
+                + (dyn[1:] if len(dyn) > 1 else []))
+    while len(cur) > n_max - 1 and droppable():
+        d = droppable()
+        cur.pop(d[int(rng.integers(len(d)))])
+    out = []
+    for mode, r, T, emax, npts in cur:
+        tid = f"{mode[:4]}_{r:.0e}_{T:.0f}K".replace("+", "")
+        dyn = r >= 1e2
+        out.append(CurveDesign(tid, mode, r, T, "adiabatic" if r >= 1.0 else "isothermal", emax, npts,
+                               ramp_s=float(rng.uniform(5e-6, 15e-6)) if dyn and rng.random() < 0.5 else 0.0,
+                               mask_strain=float(rng.uniform(0.01, 0.02)) if dyn and rng.random() < 0.5 else 0.0))
+    # replicates: one or two conditions repeated (2-3 specimens), up to 8 curves
+    if rng.random() < 0.35:
+        n_groups = 1 if rng.random() < 0.6 else 2
+        picks = rng.choice(len(out), size=min(n_groups, len(out)), replace=False)
+        extra = []
+        for k in picks:
+            d = out[int(k)]
+            n_rep = int(rng.integers(1, 3))
+            if len(out) + len(extra) + n_rep > n_max:
+                n_rep = n_max - len(out) - len(extra)
+            if n_rep < 1:
+                continue
+            d.replicate_group = d.test_id
+            for j in range(n_rep):
+                extra.append(CurveDesign(f"{d.test_id}_r{j + 2}", d.mode, d.rate, d.temperature, d.thermal,
+                                         d.strain_max * float(rng.uniform(0.9, 1.05)), d.n_points + int(rng.integers(-3, 4)),
+                                         d.ramp_s, d.mask_strain, d.test_id))
+        out += extra
+    for r in (3e-4, 3e-3, 3e-2):  # pad to four curves with other quasi-static rates
+        if len(out) >= 4:
+            break
+        out.append(CurveDesign(f"comp_{r:.0e}_293K".replace("+", ""), "compression", r, 293.0, "isothermal", e_qs, 30))
+    ids = [d.test_id for d in out]
+    assert len(set(ids)) == len(ids), ids
+    return out
+
+
+# ------------------------------------------------------------------------------ truth, baseline
+def _jitter_truth(rng):
+    """Table 2 with every base parameter jittered: the material of the trial."""
+    v = dict(refsim.TABLE2)
+    for n, s in (("mu_I", 0.15), ("tau_hat", 0.15), ("m", 0.15), ("mu_N", 0.2), ("lambda_L_N", 0.08),
+                 ("lambda_L_I", 0.1), ("kappa_I", 0.1), ("kappa_N", 0.1), ("e1", 0.2), ("f2", 0.15),
+                 ("e2", 0.2), ("rho", 0.05), ("cp", 0.05)):
+        v[n] *= float(rng.uniform(1 - s, 1 + s))
+    v["f1"] = float(rng.uniform(0.05, 0.6))
+    v["q"] = float(rng.uniform(-0.9, -0.4))
+    v["beta"] = float(rng.uniform(0.8, 1.0))
+    return v
+
+
+def _previous_fit(rng, v):
+    """The baseline a previous fit would leave: well-identified parameters off by ~10 %, weakly
+    identified ones by 3-10 %; q +-0.1, beta +-0.05; the conventions' constants exact."""
+    out = dict(v)
+    ln = lambda s: float(math.exp(rng.normal(0.0, s)))  # noqa: E731
+    for n, s in (("mu_I", 0.1), ("tau_hat", 0.1), ("m", 0.1), ("mu_N", 0.1), ("lambda_L_N", 0.05),
+                 ("lambda_L_I", 0.1), ("kappa_I", 0.05), ("kappa_N", 0.05), ("e1", 0.1), ("e2", 0.1),
+                 ("f2", 0.05), ("rho", 0.03), ("cp", 0.03)):
+        out[n] = v[n] * ln(s)
+    if v["f1"] != 1.0:
+        out["f1"] = min(v["f1"] * ln(0.2), 0.99)
+    if v["f1"] == 1.0 and v["f2"] == 1.0:
+        out["f1"] = out["f2"] = 1.0
+    if v["q"] != 0.0:
+        out["q"] = v["q"] + float(rng.normal(0.0, 0.1))
+    if v["beta"] > 0:
+        out["beta"] = float(np.clip(v["beta"] + rng.normal(0.0, 0.05), 0.05, 1.0))
+    return out
+
+
+def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) -> Trial:
+    """One trial (deterministic in ``seed``); ``kind`` in null/alt/novel/two, ``effect`` a refsim effect."""
+    rng = np.random.default_rng(seed)
+    kind = kind or str(rng.choice(["null", "alt", "novel", "two"]))
+    if kind == "null":
+        hidden = []
+    elif kind == "alt":
+        hidden = [effect or str(rng.choice(sorted(ALT)))]
+    elif kind == "novel":
+        hidden = [effect or str(rng.choice(NOVEL))]
+    elif kind == "two":
+        pool = ["yield_rational", "pressure_additive", "network_exp_temperature", "eyring_beta", "beta_rising",
+                "maxwell_network", "arrhenius_flow"]
+        hidden = list(rng.choice(pool, size=2, replace=False))
+    else:
+        raise ValueError(f"unknown trial kind {kind!r}")
+    hidden_vals = [(h, _magnitude(rng, h)) for h in hidden]
+    truth = _jitter_truth(rng)
+    # variants of the base material (the base-model effects off in the truth and in the baseline)
+    variant = str(rng.choice(["table2", "no_yield_evolution", "no_heating", "no_temperature_dependence"],
+                             p=[0.55, 0.15, 0.15, 0.15]))
+    if "yield_rational" in hidden or variant == "no_yield_evolution":
+        truth["f1"] = truth["f2"] = 1.0
+    if "beta_rising" in hidden or variant == "no_heating":
+        truth["beta"] = 0.0
+    if "arrhenius_flow" in hidden or variant == "no_temperature_dependence":
+        truth["q"] = 0.0
+    if "beta_rising" in hidden and truth["q"] == 0.0:   # heating is invisible without q
+        truth["q"] = float(rng.uniform(-0.9, -0.4))
+    design = _design(rng, hidden)
+    nt = str(rng.choice(NOISE_TYPES))
+    noise = {"white": float(rng.uniform(0.002, 0.008)), "corr": 0.0, "ell": 0.0, "scatter": 0.0,
+             "ringing": 0.0, "ring_decay": float(rng.uniform(0.01, 0.03)), "ring_wavelength": float(rng.uniform(0.01, 0.025))}
+    if nt != "white":
+        noise["white"] = float(rng.uniform(0.001, 0.005))
+        noise["ringing"] = float(rng.uniform(0.02, 0.06))
+    if nt in ("correlated", "mixed"):
+        noise["corr"] = float(rng.uniform(0.004, 0.012))
+        noise["ell"] = float(math.exp(rng.uniform(math.log(0.02), math.log(0.3))))
+    if nt == "scatter":
+        noise["scatter"] = float(rng.uniform(0.01, 0.03))
+    elif nt == "mixed":
+        noise["scatter"] = float(rng.uniform(0.0, 0.03))
+    base_v = _previous_fit(rng, truth)
+    if kind == "null":
+        expected = ["adequate"]
+    elif kind == "novel":
+        expected = ["unexplained"]
+    else:
+        expected = [ALT[h] for h in hidden]
+    return Trial(seed, kind, hidden_vals, expected, design, nt, noise, truth, dict(hidden_vals), base_v, variant,
+                 {"noise_seed": seed + 7919})
+
+
+def baseline_params(trial: Trial):
+    """The baseline as a ``bcpmat`` parameter object (what the user hands to the diagnosis)."""
+    from bcpmat.params import MaterialParameters
+
+    return MaterialParameters(f"previous fit (trial {trial.seed})", dict(trial.baseline_values))
+
+
+# ------------------------------------------------------------------------------ data
+def _ou(rng, s, ell):
+    x = np.empty(s.size)
+    x[0] = rng.normal()
+    for k in range(1, s.size):
+        phi = math.exp(-abs(s[k] - s[k - 1]) / ell)
+        x[k] = phi * x[k - 1] + math.sqrt(1 - phi * phi) * rng.normal()
+    return x
+
+
+def make_testset(trial: Trial, noisy: bool = True):
+    """The trial's test set (``fits.testset.TestSet``): reference-simulator curves with the trial's
+    noise (``noisy=False``: the noise-free truth on the same points)."""
+    from fits.testset import Curve, TestSet
+
+    rng = np.random.default_rng(trial.info["noise_seed"])
+    mat = refsim.RefMaterial(trial.truth_values, trial.truth_effects)
+    nz = trial.noise
+    curves = []
+    for d in trial.design:
+        eps = np.linspace(0.005, d.strain_max, d.n_points)
+        stress, _, t = refsim.simulate(mat, d.mode, d.rate, eps, d.temperature, d.thermal == "adiabatic", d.ramp_s)
+        # the draws are made whether or not noise is applied, so noisy and clean sets share everything else
+        a = rng.normal(0.0, 1.0)
+        white = rng.normal(size=eps.size)
+        corr = _ou(rng, eps, nz["ell"]) if nz["ell"] > 0 else np.zeros(eps.size)
+        ring = np.zeros(eps.size)
+        if d.rate >= 1e2 and nz["ringing"] > 0:
+            phase = rng.uniform(0, 2 * math.pi)
+            x = eps - eps[0]
+            ring = nz["ringing"] * np.exp(-x / nz["ring_decay"]) * np.sin(2 * math.pi * x / nz["ring_wavelength"] + phase)
+        y = stress * (1 + nz["scatter"] * a) * (1 + nz["white"] * white + nz["corr"] * corr + ring) if noisy else stress
+        pw = (eps >= d.mask_strain).astype(float) if d.mask_strain > 0 else None
+        curves.append(Curve(d.test_id, d.mode, d.rate, d.temperature, d.thermal, eps, np.abs(y),
+                            time_s=t if d.ramp_s > 0 else None, point_weight=pw,
+                            source=f"diagnosis benchmark trial {trial.seed} ({trial.kind}, noise {trial.noise_type})",
+                            replicate_group=d.replicate_group))
+    return TestSet(f"trial-{trial.seed}-{trial.kind}", None, curves)
+
+
+# ------------------------------------------------------------------------------ plan
+def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
+    """The seeded plans.  ``final``: 84 nulls, every alternative form 6 times (54), every novel effect
+    8 times (24), 8 two-hidden trials: 170 trials, seeds 50000+.  ``dev``: a development set with other
+    seeds (20000+): 30 nulls, each alternative form twice, each novel effect twice, 2 two-hidden.
+    ``quick``: a ~10-minute subset of ``final`` (12 nulls, one of each alternative form and novel effect)."""
+    if which == "final":
+        specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
+        seed0 = 50000
+    elif which == "dev":
+        specs = ["null"] * 30 + [f"alt:{a}" for a in sorted(ALT)] * 2 + [f"novel:{n}" for n in NOVEL] * 2 + ["two"] * 2
+        seed0 = 20000
+    elif which == "quick":
+        full = trial_plan("final")
+        nulls = [p for p in full if p[1] == "null"][:12]
+        seen, rest = set(), []
+        for p in full:
+            if p[1] != "null" and p[2] not in seen and p[1] != "two":
+                seen.add(p[2])
+                rest.append(p)
+        return nulls + rest
+    else:
+        raise ValueError(f"unknown plan {which!r}")
+    # interleave kinds so that an interrupted run has a bit of everything
+    order = np.random.default_rng(12345).permutation(len(specs))
+    plan = []
+    for k, i in enumerate(order):
+        kind, _, eff = specs[i].partition(":")
+        plan.append((seed0 + k, kind, eff or None))
+    return plan
