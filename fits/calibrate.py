@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from concurrent.futures import Executor, ProcessPoolExecutor
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -27,6 +27,7 @@ import pandas as pd
 
 import bcpmat
 from bcpmat.errors import BcpError
+from bcpmat.pool import process_pool
 from bcpmat.params import MaterialParameters
 from fits.objective import curve_residual, nmad, rmse, set_score
 from fits.simulate import SimulationError, simulate_curve
@@ -216,7 +217,7 @@ class Calibration:
             raise CalibrationError("all curve weights are zero")
         self._own_executor = None
         if executor is None and workers > 1:
-            executor = self._own_executor = ProcessPoolExecutor(max_workers=workers)
+            executor = self._own_executor = process_pool(workers)
         self.executor = executor
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.resume = resume

@@ -353,10 +353,11 @@ PRESETS = {"table3": table3}
 # ------------------------------------------------------------------------------ compiled law
 #: per-slave cohesive state (columns of ContactPair.extra_state)
 CZ_STATE_NAMES = ("bond", "damage", "delta_max", "delta_s", "delta_m_prev", "gc", "region", "latched",
-                  "tn", "ts", "dn_prev", "work", "stored", "t_bond", "clamped", "rate", "area", "phi")
+                  "tn", "ts", "dn_prev", "work", "stored", "t_bond", "clamped", "rate", "area", "phi",
+                  "T_latch", "rate_latch")
 N_CZ_STATE = len(CZ_STATE_NAMES)
 C_BOND, C_D, C_DMAX, C_DS, C_DMP, C_GC, C_REG, C_LATCH, C_TN, C_TS, C_DNP, C_WORK, C_STORED, C_TBOND, \
-    C_CLAMP, C_RATE, C_AREA, C_PHI = (CZ_STATE_NAMES.index(n) for n in CZ_STATE_NAMES)
+    C_CLAMP, C_RATE, C_AREA, C_PHI, C_TLATCH, C_RLATCH = (CZ_STATE_NAMES.index(n) for n in CZ_STATE_NAMES)
 #: bond states
 B_NONE, B_BONDED, B_FAILED = 0.0, 1.0, 2.0
 #: kernel parameter vector (AdhesionModel.kernel_params)

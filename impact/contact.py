@@ -29,8 +29,8 @@ from numba import njit
 from bcpmat.errors import InputError
 
 from .cohesive import (B_BONDED, B_FAILED, B_NONE, C_AREA, C_BOND, C_CLAMP, C_D, C_DMAX, C_DMP, C_DNP,
-                       C_DS, C_GC, C_LATCH, C_PHI, C_RATE, C_REG, C_STORED, C_TBOND, C_TN, C_TS, C_WORK,
-                       P_LATCH,
+                       C_DS, C_GC, C_LATCH, C_PHI, C_RATE, C_REG, C_RLATCH, C_STORED, C_TBOND, C_TLATCH,
+                       C_TN, C_TS, C_WORK, P_LATCH,
                        N_CZ_STATE, P_PBOND, P_PERFECT, P_RATIO, P_REG0, P_TBOND, P_THRESH, damage_of,
                        gc_law)
 
@@ -317,6 +317,8 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
             K = 2.0 * G / (df * dc)
             if latch_at >= 0.0 and cz[k, C_LATCH] == 0.0 and dm >= latch_at * dc:
                 cz[k, C_LATCH] = 1.0
+                cz[k, C_TLATCH] = T_s[k]         # the conditions G_c was decided at
+                cz[k, C_RLATCH] = rate
             D = 0.0
             if not perfect:
                 dmax_old = cz[k, C_DMAX]

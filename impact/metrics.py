@@ -84,6 +84,18 @@ def impact_summary(sim, body: str | None = None, contact: int = 0) -> dict:
     return out
 
 
+def _latch_conditions(cz, latched) -> dict:
+    """Area-weighted interface temperature T_s and separation rate at which the nodes' G_c were
+    decided (latched): the (T_s, delta_dot) of eq. 19 for this impact."""
+    from .cohesive import C_AREA, C_RLATCH, C_TLATCH  # noqa: PLC0415
+    if not latched.any():
+        return {"T_s_K": None, "sep_rate_m_per_s": None, "T_s_range_K": None, "sep_rate_range_m_per_s": None}
+    w = cz[latched, C_AREA]
+    T, r = cz[latched, C_TLATCH], cz[latched, C_RLATCH]
+    return {"T_s_K": float(np.average(T, weights=w)), "sep_rate_m_per_s": float(np.average(r, weights=w)),
+            "T_s_range_K": [float(T.min()), float(T.max())], "sep_rate_range_m_per_s": [float(r.min()), float(r.max())]}
+
+
 def _adhesion_summary(sim, h, contact) -> dict:
     """Outcome of a run with a cohesive zone: bonded or not, the bonded area fraction, the
     interface temperature T_s and separation rate histories, the fracture energy, G_c clamping."""
@@ -112,6 +124,7 @@ def _adhesion_summary(sim, h, contact) -> dict:
                                 "max": float(cz[latched, C_GC].max()) if latched.any() else None,
                                 "nodes": int(np.count_nonzero(latched)),
                                 "region_III_nodes": int(np.count_nonzero(latched & (cz[:, C_REG] == 1)))},
+        "interface_at_latch": _latch_conditions(cz, latched),
         "gc_clamped_evaluations": int(cz[:, C_CLAMP].sum()),
         "gc_clamped_nodes": int(np.count_nonzero(cz[:, C_CLAMP] > 0)),
         "interface_history": {k: h[key + k].tolist() for k in

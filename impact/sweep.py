@@ -26,12 +26,13 @@ import math
 import os
 import time
 import traceback
-from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
+from concurrent.futures import Executor, as_completed
 from pathlib import Path
 
 import numpy as np
 
 from bcpmat.errors import InputError
+from bcpmat.pool import process_pool
 from bcpmat.jsonable import to_jsonable
 
 __all__ = ["parse_velocities", "run_sweep", "SWEEP_COLUMNS", "bonding_window", "T_G_PS"]
@@ -228,7 +229,7 @@ def run_sweep(velocities, out, *, material="table2", adhesion="table3", division
     own = None
     n_workers = workers or os.cpu_count() or 1
     if executor is None and n_workers > 1:
-        executor = own = ProcessPoolExecutor(max_workers=n_workers)
+        executor = own = process_pool(n_workers)
     serial = executor is not None
     rows: dict = {}
     say = progress or (lambda *a: None)

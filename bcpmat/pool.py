@@ -1,0 +1,20 @@
+"""A local process pool that is safe after compiled parallel kernels have run.
+
+numba's threaded kernels (the FE element loop, ``Material.update(threads=True)``) run on GNU
+OpenMP; a process that has used it must not ``fork()``: the child aborts ("fork() called from a
+process already using GNU OpenMP, this is unsafe").  The pools of ``fits`` and ``impact`` are
+therefore started with the ``spawn`` method: each worker is a fresh interpreter that imports the
+task's module (the numba cache makes that quick).  Tasks must be module-level functions with
+picklable arguments, as for any process pool.
+"""
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+__all__ = ["process_pool"]
+
+
+def process_pool(max_workers: int) -> ProcessPoolExecutor:
+    """A ``ProcessPoolExecutor`` of ``max_workers`` spawned (not forked) workers."""
+    return ProcessPoolExecutor(max_workers=int(max_workers), mp_context=multiprocessing.get_context("spawn"))
