@@ -844,3 +844,518 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
         out_diss[k] = dtot
         out_iter[k] = it_tot
     return ST_OK, n - 1
+
+
+# ---------------------------------------------------------------------------------------------
+# Error-controlled drivers.  One loop (``_drive_adaptive``) for uniaxial stress/strain (kind 0)
+# and the mixed driver (kind 1); ``drive_uniaxial_adaptive`` / ``drive_mixed_adaptive`` are its
+# entries.  The method (docs/drivers.md, "Error control"):
+#
+# * each step of size h is integrated three times with the kernel's backward-Euler update: once
+#   over h (Y1) and twice over h/2 (Ym at mid-step, Y2 at the end);
+# * error estimate: ``max_ij |sigma(Y2) - sigma(Y1)|`` (the first-order error of Y2); the step is
+#   accepted when it is <= ``C_LOC * err_rtol * S``, S the largest |sigma_ij| reached so far;
+#   next step h (tol/err)^(1/2) x 0.9, within [0.2 h, 4 h];
+# * the accepted end state is the local Richardson extrapolation Ye = 2 Y2 - Y1 (second order,
+#   L-stable: extrapolated backward Euler), with Fp renormalised to det 1, unless that would make
+#   w_p (the dissipation), eps_p or theta non-monotone in a step where the three solves are
+#   monotone, det Fp <= 0 or a value non-finite (then Y2, first order; see ``_richardson``);
+# * steps do not stop at output rows: rows inside a step are the quadratic through Yn, the
+#   corrected midpoint Yc = Ym - (Y1 - Y2)/2 and Ye (dense output, O(h^3)); its error is estimated
+#   from the jump of dsigma/dt between the previous step's end and this step's start, and
+#   controlled with the same tolerance;
+# * steps stop at breakpoints (rows where the prescribed path changes slope); the first step after
+#   a breakpoint (and the first of the run) has no slope for the dense-output estimate and ends at
+#   or before the next row;
+# * a failed kernel call or free-component Newton rejects the step (h / 4), the sub-stepping
+#   fallback; after 40 rejections in a row, or h below 1e-14 of the run, the status is returned;
+# * a network within LOCK_GUARD of its locking stretch stops the run (see LOCK_GUARD).
+#
+# Flat row vector: F (0..8, row-major), sigma (9..17), theta (18), state (19..).
+
+Y_F = 0
+Y_SIG = 9
+Y_TH = 18
+Y_ST = 19
+#: driver-private statuses (messages in bcpmat.drivers): the error control could not meet the
+#: tolerance (or needed more than 10000 + 20 n_rows steps); network N / I within LOCK_GUARD of its
+#: locking stretch
+ST_ERRCTL = 100
+ST_NEAR_LOCK_N = 101
+ST_NEAR_LOCK_I = 102
+#: chain stretch / locking stretch at which the error-controlled drivers stop: closer to locking the
+#: network's stress diverges, the step size with it, and the free components of uniaxial stress
+#: can follow a branch of collapsing or exploding volume (J = 0.16 or 73 in the tests) that is no
+#: physical answer; the fixed-increment drivers stop there too, by overshooting the stretch
+LOCK_GUARD = 0.999
+#: local tolerance as a fraction of the requested accuracy, and weight of the dense-output estimate
+#: (chosen from benchmarks/bench_drivers.py: on its 120 curves the global error stays a factor >= 3
+#: below err_rtol; 0.5 would save ~20 % of the steps at ~1.6x the error)
+C_LOC = 0.3
+C_DENSE = 0.3
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _be_uniaxial(Yn, la1, lt_guess, dt, p, adiabatic, lateral_free, rtol, atol, max_iter, slope, Y1,
+                 Fa, F1, sa, sb, sig):
+    """One backward-Euler increment of uniaxial stress (``lateral_free``) or strain from the row
+    ``Yn`` to the axial stretch ``la1`` over ``dt``; the lateral stretch starts from ``lt_guess``
+    (secant-Newton on ln lam_t, first step with the slope ``slope`` of the previous solve).
+    Writes the row ``Y1``; returns (status, kernel calls, slope d sigma_22 / d ln lam_t)."""
+    ns = sa.shape[1]
+    for q in range(ns):
+        sa[0, q] = Yn[Y_ST + q]
+    th = Yn[Y_TH]
+    for i in range(3):
+        for j in range(3):
+            Fa[0, i, j] = Yn[Y_F + 3 * i + j]
+            F1[0, i, j] = 0.0
+    F1[0, 0, 0] = la1
+    if not lateral_free:
+        F1[0, 1, 1] = 1.0
+        F1[0, 2, 2] = 1.0
+        th1, d, status, it = point_update(Fa, F1, 0, dt, th, sa, sb, p, adiabatic, sig)
+        calls = 1
+        if status != ST_OK:
+            return status, calls, slope
+    else:
+        u0 = math.log(lt_guess)
+        F1[0, 1, 1] = lt_guess
+        F1[0, 2, 2] = lt_guess
+        th1, d, status, it = point_update(Fa, F1, 0, dt, th, sa, sb, p, adiabatic, sig)
+        calls = 1
+        if status != ST_OK:
+            return status, calls, slope
+        r0 = sig[0, 1, 1]
+        tol = max(rtol * abs(sig[0, 0, 0]), atol)
+        if abs(r0) > tol:
+            u1 = u0 - r0 / slope if slope > 0.0 else u0 + 1e-7
+            conv = False
+            while calls < max_iter:
+                F1[0, 1, 1] = math.exp(u1)
+                F1[0, 2, 2] = F1[0, 1, 1]
+                th1, d, status, it = point_update(Fa, F1, 0, dt, th, sa, sb, p, adiabatic, sig)
+                calls += 1
+                if status != ST_OK:
+                    return status, calls, slope
+                r1 = sig[0, 1, 1]
+                if r1 != r0 and u1 != u0:
+                    sl = (r1 - r0) / (u1 - u0)
+                    if sl > 0.0:
+                        slope = sl
+                tol = max(rtol * abs(sig[0, 0, 0]), atol)
+                if abs(r1) <= tol:
+                    conv = True
+                    break
+                if r1 == r0:
+                    break
+                u2 = u1 - r1 * (u1 - u0) / (r1 - r0)
+                u0 = u1
+                r0 = r1
+                u1 = u2
+            if not conv:
+                return ST_DRIVER, calls, slope
+    for i in range(3):
+        for j in range(3):
+            Y1[Y_F + 3 * i + j] = F1[0, i, j]
+            Y1[Y_SIG + 3 * i + j] = sig[0, i, j]
+    Y1[Y_TH] = th1
+    for q in range(ns):
+        Y1[Y_ST + q] = sb[0, q]
+    return ST_OK, calls, slope
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _be_mixed(Yn, tg, Fguess, ctrl, free_idx, n_free, dt, p, adiabatic, rtol, atol, max_iter, Y1,
+              Fa, F1, sa, sb, sig, r, rp, Jac):
+    """One backward-Euler increment of the mixed driver from the row ``Yn`` to the targets ``tg``
+    (9 values: F_ij or sigma_ij [Pa] by ``ctrl``) over ``dt``; the free F components start from
+    ``Fguess`` (Newton with a finite-difference Jacobian, as ``drive_mixed``).
+    Writes the row ``Y1``; returns (status, kernel calls)."""
+    ns = sa.shape[1]
+    for q in range(ns):
+        sa[0, q] = Yn[Y_ST + q]
+    th = Yn[Y_TH]
+    for c in range(9):
+        i = c // 3
+        j = c % 3
+        Fa[0, i, j] = Yn[Y_F + c]
+        F1[0, i, j] = tg[c] if ctrl[c] == 0 else Fguess[c]
+    calls = 0
+    conv = False
+    th1 = th
+    for it in range(max_iter):
+        th1, d, status = _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, r)
+        calls += 1
+        if status != ST_OK:
+            return status, calls
+        nrm = 0.0
+        for i in range(3):
+            for j in range(3):
+                nrm += sig[0, i, j] * sig[0, i, j]
+        tol = max(rtol * math.sqrt(nrm), atol)
+        rmax = 0.0
+        for q in range(n_free):
+            rmax = max(rmax, abs(r[q]))
+        if rmax <= tol:
+            conv = True
+            break
+        for q2 in range(n_free):
+            c2 = free_idx[q2]
+            i2 = c2 // 3
+            j2 = c2 % 3
+            h = 1e-7 * max(1.0, abs(F1[0, i2, j2]))
+            F1[0, i2, j2] += h
+            _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, rp)
+            calls += 1
+            F1[0, i2, j2] -= h
+            for q in range(n_free):
+                Jac[q, q2] = (rp[q] - r[q]) / h
+        A = np.empty((n_free, n_free))
+        bvec = np.empty(n_free)
+        for q in range(n_free):
+            bvec[q] = -r[q]
+            for q2 in range(n_free):
+                A[q, q2] = Jac[q, q2]
+        dx = np.linalg.solve(A, bvec)
+        for q in range(n_free):
+            c = free_idx[q]
+            F1[0, c // 3, c % 3] += dx[q]
+    if not conv:
+        return ST_DRIVER, calls
+    # the last evaluation (at the converged F) left sigma, state and theta of F1
+    for i in range(3):
+        for j in range(3):
+            Y1[Y_F + 3 * i + j] = F1[0, i, j]
+            Y1[Y_SIG + 3 * i + j] = sig[0, i, j]
+    Y1[Y_TH] = th1
+    for q in range(ns):
+        Y1[Y_ST + q] = sb[0, q]
+    return ST_OK, calls
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _unit_det_fp(Y):
+    """Scale the Fp block of the row ``Y`` to det Fp = 1; False when det Fp <= 0."""
+    a0 = Y[Y_ST]; a1 = Y[Y_ST + 1]; a2 = Y[Y_ST + 2]
+    a3 = Y[Y_ST + 3]; a4 = Y[Y_ST + 4]; a5 = Y[Y_ST + 5]
+    a6 = Y[Y_ST + 6]; a7 = Y[Y_ST + 7]; a8 = Y[Y_ST + 8]
+    det = a0 * (a4 * a8 - a5 * a7) - a1 * (a3 * a8 - a5 * a6) + a2 * (a3 * a7 - a4 * a6)
+    if not det > 0.0:
+        return False
+    f = det ** (-1.0 / 3.0)
+    for q in range(9):
+        Y[Y_ST + q] *= f
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _richardson(Yn, Y1, Ym, Y2, Ye, Yc):
+    """End state Ye = 2 Y2 - Y1 and corrected midpoint Yc = Ym - (Y1 - Y2)/2 (local Richardson
+    extrapolation of backward Euler).  gdot_p is extrapolated in its logarithm, theta_init and the
+    effects' state columns are taken from Y2/Ym.  Falls back to Ye = Y2, Yc = Ym (returns False) when
+    the extrapolation would make w_p (the dissipation), eps_p or theta non-monotone in a step where
+    the three solves are monotone, det Fp <= 0, or a value non-finite."""
+    ny = Yn.shape[0]
+    ok = True
+    for q in range(ny):
+        Ye[q] = 2.0 * Y2[q] - Y1[q]
+        Yc[q] = Ym[q] - 0.5 * (Y1[q] - Y2[q])
+        if not (math.isfinite(Ye[q]) and math.isfinite(Yc[q])):
+            ok = False
+    # w_p, eps_p and theta: monotone where all three solves are, so their extrapolation must be too
+    for q in (Y_ST + S_WP, Y_ST + S_EPSP, Y_TH):
+        if Ym[q] >= Yn[q] and Y2[q] >= Ym[q] and Y1[q] >= Yn[q]:
+            if not (Ye[q] >= Yc[q] and Yc[q] >= Yn[q]):
+                ok = False
+        elif Ym[q] <= Yn[q] and Y2[q] <= Ym[q] and Y1[q] <= Yn[q]:
+            if not (Ye[q] <= Yc[q] and Yc[q] <= Yn[q]):
+                ok = False
+    if ok:
+        ok = _unit_det_fp(Ye) and _unit_det_fp(Yc)
+    if ok:
+        g = Y_ST + S_GDOT
+        if Y1[g] > 0.0 and Y2[g] > 0.0 and Ym[g] > 0.0:
+            ratio = math.sqrt(Y2[g] / Y1[g])
+            Ye[g] = Y2[g] * ratio * ratio
+            Yc[g] = Ym[g] * ratio
+        else:
+            Ye[g] = Y2[g]
+            Yc[g] = Ym[g]
+        Ye[Y_ST + S_THINIT] = Y2[Y_ST + S_THINIT]
+        Yc[Y_ST + S_THINIT] = Ym[Y_ST + S_THINIT]
+        for q in range(Y_ST + N_SBASE, ny):
+            Ye[q] = Y2[q]
+            Yc[q] = Ym[q]
+    else:
+        for q in range(ny):
+            Ye[q] = Y2[q]
+            Yc[q] = Ym[q]
+    return ok
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _drive_adaptive(kind, t, targets, ctrl, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
+                    err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub):
+    """Error-controlled driver loop (see the section comment above).  ``kind`` 0: uniaxial,
+    ``targets[:, 0]`` the axial true strain; 1: mixed, ``targets`` the 9 components by ``ctrl``.
+    ``brk[k]``: the path changes slope at row k (steps stop there; the last row is one).
+    Returns (status, row)."""
+    n = t.shape[0]
+    ns = st0.shape[0]
+    ny = Y_ST + ns
+    Fa = np.zeros((1, 3, 3))
+    F1 = np.zeros((1, 3, 3))
+    sig = np.zeros((1, 3, 3))
+    sa = np.empty((1, ns))
+    sb = np.empty((1, ns))
+    Yn = np.zeros(ny)
+    Y1 = np.zeros(ny)
+    Ym = np.zeros(ny)
+    Y2 = np.zeros(ny)
+    Ye = np.zeros(ny)
+    Yc = np.zeros(ny)
+    Yr = np.zeros(ny)
+    yd = np.zeros(ny)
+    vF = np.zeros(9)
+    tg_m = np.empty(9)
+    tg_b = np.empty(9)
+    Fg = np.empty(9)
+    r = np.empty(9)
+    rp = np.empty(9)
+    Jac = np.zeros((9, 9))
+    free_idx = np.empty(9, dtype=np.int64)
+    n_free = 0
+    if kind == 1:
+        for c in range(9):
+            if ctrl[c] == 1:
+                free_idx[n_free] = c
+                n_free += 1
+    for i in range(3):
+        Yn[Y_F + 4 * i] = 1.0
+    if kind == 1:
+        for c in range(9):
+            if ctrl[c] == 0:
+                Yn[Y_F + c] = targets[0, c]
+    Yn[Y_TH] = th0
+    for q in range(ns):
+        Yn[Y_ST + q] = st0[q]
+    for i in range(3):
+        for j in range(3):
+            out_F[0, i, j] = Yn[Y_F + 3 * i + j]
+            out_sig[0, i, j] = 0.0
+    out_theta[0] = th0
+    for q in range(ns):
+        out_state[0, q] = st0[q]
+    out_diss[0] = 0.0
+    for k in range(n):
+        out_iter[k] = 0
+        out_nsub[k] = 0
+    span = t[n - 1] - t[0]
+    ratio = -0.45    # d ln(lam_t) / d ln(lam_a) of the last step (uniaxial predictor)
+    slope = 0.0      # d sigma_22 / d ln(lam_t) of the last lateral solve
+    peak = 0.0
+    have_slope = False
+    tc = t[0]
+    h = 1e-4 * span
+    kn = 1           # next row to write
+    nrej = 0
+    nsteps = 0
+    max_steps = 10000 + 20 * n
+    while kn < n:
+        kb = kn
+        while not brk[kb]:
+            kb += 1
+        ka = kn - 1
+        t_end = t[kb]
+        hh = h
+        if not have_slope:
+            # no slope for the dense-output estimate: the step ends at or before the next row
+            hh = min(hh, t[kn] - tc)
+        last = False
+        if tc + 1.05 * hh >= t_end:
+            hh = t_end - tc
+            last = True
+        cut = hh < h
+        tb = t_end if last else tc + hh
+        tm = tc + 0.5 * hh
+        kr = kn          # the row whose interval holds the end of this step (counters)
+        while t[kr] < tb:
+            kr += 1
+        fb = 1.0 if last else (tb - t[ka]) / (t[kb] - t[ka])
+        fm = (tm - t[ka]) / (t[kb] - t[ka])
+        # ---- three backward-Euler solves: h, h/2, h/2
+        if kind == 0:
+            eb = targets[ka, 0] + fb * (targets[kb, 0] - targets[ka, 0])
+            em = targets[ka, 0] + fm * (targets[kb, 0] - targets[ka, 0])
+            la_n = Yn[Y_F]
+            lt_n = Yn[Y_F + 4]
+            dl_b = eb - math.log(la_n)
+            dl_m = em - math.log(la_n)
+            st, c, slope = _be_uniaxial(Yn, math.exp(eb), lt_n * math.exp(ratio * dl_b), hh, p, adiabatic,
+                                        lateral_free, rtol, atol, max_iter, slope, Y1, Fa, F1, sa, sb, sig)
+            out_iter[kr] += c
+            if st == ST_OK:
+                st, c, slope = _be_uniaxial(Yn, math.exp(em), lt_n * math.exp(ratio * dl_m), 0.5 * hh, p,
+                                            adiabatic, lateral_free, rtol, atol, max_iter, slope, Ym, Fa, F1,
+                                            sa, sb, sig)
+                out_iter[kr] += c
+                if st == ST_OK:
+                    st, c, slope = _be_uniaxial(Ym, math.exp(eb), Y1[Y_F + 4], 0.5 * hh, p, adiabatic,
+                                                lateral_free, rtol, atol, max_iter, slope, Y2, Fa, F1, sa, sb, sig)
+                    out_iter[kr] += c
+        else:
+            for c in range(9):
+                tg_b[c] = targets[ka, c] + fb * (targets[kb, c] - targets[ka, c])
+                tg_m[c] = targets[ka, c] + fm * (targets[kb, c] - targets[ka, c])
+                Fg[c] = Yn[Y_F + c] + vF[c] * hh
+            st, c = _be_mixed(Yn, tg_b, Fg, ctrl, free_idx, n_free, hh, p, adiabatic, rtol, atol, max_iter, Y1,
+                              Fa, F1, sa, sb, sig, r, rp, Jac)
+            out_iter[kr] += c
+            if st == ST_OK:
+                for c in range(9):
+                    Fg[c] = Yn[Y_F + c] + vF[c] * 0.5 * hh
+                st, c = _be_mixed(Yn, tg_m, Fg, ctrl, free_idx, n_free, 0.5 * hh, p, adiabatic, rtol, atol,
+                                  max_iter, Ym, Fa, F1, sa, sb, sig, r, rp, Jac)
+                out_iter[kr] += c
+                if st == ST_OK:
+                    for c in range(9):
+                        Fg[c] = Y1[Y_F + c]
+                    st, c = _be_mixed(Ym, tg_b, Fg, ctrl, free_idx, n_free, 0.5 * hh, p, adiabatic, rtol, atol,
+                                      max_iter, Y2, Fa, F1, sa, sb, sig, r, rp, Jac)
+                    out_iter[kr] += c
+        if st != ST_OK:
+            # sub-stepping fallback: a failed kernel call or free-component Newton shrinks the step
+            nrej += 1
+            h = 0.25 * hh
+            if h < 1e-14 * span or nrej > 40:
+                return st, kr
+            continue
+        # ---- error estimates
+        _richardson(Yn, Y1, Ym, Y2, Ye, Yc)
+        err_d = 0.0
+        smax = 0.0
+        for q in range(Y_SIG, Y_SIG + 9):
+            err_d = max(err_d, abs(Y2[q] - Y1[q]))
+            smax = max(smax, abs(Ye[q]))
+        err_i = 0.0
+        if have_slope:
+            for q in range(Y_SIG, Y_SIG + 9):
+                err_i = max(err_i, abs(-3.0 * Yn[q] + 4.0 * Yc[q] - Ye[q] - hh * yd[q]))
+            err_i *= C_DENSE
+        tol = C_LOC * err_rtol * max(peak, smax, 1.0)
+        if not (math.isfinite(err_d) and math.isfinite(err_i)):
+            nrej += 1
+            h = 0.25 * hh
+            if h < 1e-14 * span or nrej > 40:
+                return ST_ERRCTL, kr
+            continue
+        fac = 4.0
+        if err_d > 0.0:
+            fac = min(fac, 0.9 * math.sqrt(tol / err_d))
+        if err_i > 0.0:
+            fac = min(fac, 0.9 * (tol / err_i) ** (1.0 / 3.0))
+        fac = max(fac, 0.2)
+        if err_d > tol or err_i > tol:
+            nrej += 1
+            h = hh * min(fac, 0.9)
+            if h < 1e-14 * span or nrej > 40:
+                return ST_ERRCTL, kr
+            continue
+        # ---- accepted: rows in (tc, tb], quadratic dense output between the step's states
+        nrej = 0
+        nsteps += 1
+        if nsteps > max_steps:
+            return ST_ERRCTL, kr
+        for Y in (Y1, Y2, Ye):
+            if Y[Y_ST + S_CHAIN_N] >= LOCK_GUARD:
+                return ST_NEAR_LOCK_N, kr
+            if Y[Y_ST + S_CHAIN_I] >= LOCK_GUARD:
+                return ST_NEAR_LOCK_I, kr
+        while kn < n and t[kn] <= tb:
+            if kn == kb and last:
+                for q in range(ny):
+                    Yr[q] = Ye[q]
+            else:
+                th_ = (t[kn] - tc) / hh
+                l1 = 4.0 * th_ * (1.0 - th_)
+                l2 = th_ * (2.0 * th_ - 1.0)
+                for q in range(ny):
+                    # = (1 - l1 - l2) Yn + l1 Yc + l2 Ye, exact for a constant (isothermal theta)
+                    Yr[q] = Yn[q] + l1 * (Yc[q] - Yn[q]) + l2 * (Ye[q] - Yn[q])
+                # w_p, eps_p, theta monotone through the step's three states: a quadratic that is not
+                # (its slope changes sign in the step) is replaced by the two chords
+                for q in (Y_ST + S_WP, Y_ST + S_EPSP, Y_TH):
+                    a = Yc[q] - Yn[q]
+                    b = Ye[q] - Yc[q]
+                    if a * b >= 0.0 and (3.0 * a - b) * (3.0 * b - a) < 0.0:
+                        if th_ <= 0.5:
+                            Yr[q] = Yn[q] + 2.0 * th_ * a
+                        else:
+                            Yr[q] = Yc[q] + (2.0 * th_ - 1.0) * b
+                _unit_det_fp(Yr)
+                # the prescribed components exactly as prescribed
+                if kind == 0:
+                    Yr[Y_F] = math.exp(targets[kn, 0])
+                    if not lateral_free:
+                        Yr[Y_F + 4] = 1.0
+                        Yr[Y_F + 8] = 1.0
+                else:
+                    for c in range(9):
+                        if ctrl[c] == 0:
+                            Yr[Y_F + c] = targets[kn, c]
+            for i in range(3):
+                for j in range(3):
+                    out_F[kn, i, j] = Yr[Y_F + 3 * i + j]
+                    out_sig[kn, i, j] = Yr[Y_SIG + 3 * i + j]
+            out_theta[kn] = Yr[Y_TH]
+            for q in range(ns):
+                out_state[kn, q] = Yr[Y_ST + q]
+            out_diss[kn] = out_state[kn, S_WP] - out_state[kn - 1, S_WP]
+            kn += 1
+        out_nsub[kr] += 1
+        for q in range(ny):
+            yd[q] = (Yn[q] - 4.0 * Yc[q] + 3.0 * Ye[q]) / hh
+        if kind == 0:
+            if lateral_free and abs(dl_b) > 1e-12:
+                rr = (math.log(Ye[Y_F + 4]) - math.log(lt_n)) / dl_b
+                if rr <= 0.0 and rr >= -1.0:
+                    ratio = rr
+        else:
+            for c in range(9):
+                vF[c] = (Ye[Y_F + c] - Yn[Y_F + c]) / hh
+        for q in range(ny):
+            Yn[q] = Ye[q]
+        have_slope = not last or kb == n - 1
+        tc = tb
+        peak = max(peak, smax)
+        if cut and fac >= 1.0:
+            h = max(h, hh * fac)   # a step cut short by a row or a breakpoint keeps its size
+        else:
+            h = hh * fac
+    return ST_OK, n - 1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def drive_uniaxial_adaptive(t, eps_axial, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
+                            err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub):
+    """Error-controlled ``drive_uniaxial``: the same load case and lateral tolerance, rows at the
+    times ``t``; every row within ``err_rtol`` of the largest stress so far (see the section
+    comment).  ``brk``: rows where the strain rate changes.  ``out_nsub``: accepted steps ending in
+    each row's interval.  Returns (status, row)."""
+    n = t.shape[0]
+    targets = np.zeros((n, 9))
+    for k in range(n):
+        targets[k, 0] = eps_axial[k]
+    ctrl = np.zeros(9, dtype=np.int64)
+    return _drive_adaptive(0, t, targets, ctrl, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
+                           err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def drive_mixed_adaptive(t, targets, ctrl, brk, th0, st0, p, adiabatic, rtol, atol, max_iter, err_rtol,
+                         out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub):
+    """Error-controlled ``drive_mixed`` (same components, controls and Newton tolerance), rows at the
+    times ``t``; see ``drive_uniaxial_adaptive``."""
+    return _drive_adaptive(1, t, targets, ctrl, brk, False, th0, st0, p, adiabatic, rtol, atol, max_iter,
+                           err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub)

@@ -11,6 +11,21 @@ from bcpmat.errors import InputError
 __all__ = ["register"]
 
 DEMO_RATES = (1e-3, 1e-1, 1e1, 1e3, 1e5)
+#: = bcpmat.drivers.DEFAULT_RTOL (not imported here: ``bcp --help`` stays free of numpy/numba)
+DEFAULT_RTOL = 1e-3
+
+
+def _accuracy_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--rtol", type=float, default=DEFAULT_RTOL,
+                   help="accuracy of the error-controlled driver: every row within RTOL of the curve's peak "
+                        f"stress from the converged answer (default {DEFAULT_RTOL:g})")
+    p.add_argument("--fixed-increments", action="store_true",
+                   help="no error control: one backward-Euler increment per output row (first order, the "
+                        "previous scheme; what the FE code does per time step)")
+
+
+def _rtol(args):
+    return None if args.fixed_increments else args.rtol
 
 
 def _material_args(p: argparse.ArgumentParser) -> None:
@@ -35,7 +50,9 @@ def register(sub) -> None:
     d = sub.add_parser("demo", help="main job: Table 2 material in uniaxial compression, 1e-3..1e5 1/s, CSV + PNG")
     d.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
     d.add_argument("--strain", type=float, default=1.0, help="true strain magnitude (default 1.0)")
-    d.add_argument("--steps", type=int, default=1000, help="increments per curve (default 1000)")
+    d.add_argument("--steps", type=int, default=1000,
+                   help="output rows per curve (default 1000; the accuracy is --rtol's, not this)")
+    _accuracy_args(d)
     d.add_argument("--rates", type=float, nargs="+", default=list(DEMO_RATES), help="true strain rates [1/s]")
     _material_args(d)
     d.set_defaults(handler=_demo, thermal="auto")
@@ -54,7 +71,9 @@ def register(sub) -> None:
         p.add_argument("--rate", type=float, required=True, help="true strain rate magnitude [1/s]")
         p.add_argument("--strain", type=float, default=1.0, help="true strain magnitude (default 1.0)")
         p.add_argument("--mode", default="compression", choices=("compression", "tension"))
-        p.add_argument("--steps", type=int, default=1000)
+        p.add_argument("--steps", type=int, default=1000,
+                       help="output rows (default 1000; the accuracy is --rtol's, not this)")
+        _accuracy_args(p)
         p.add_argument("--out", required=True, help="CSV path")
         p.add_argument("--plot", help="optional PNG path")
         _material_args(p)
@@ -64,20 +83,23 @@ def register(sub) -> None:
     p.add_argument("--mode", default="compression", choices=("compression", "tension"))
     p.add_argument("--out", required=True)
     p.add_argument("--plot")
+    _accuracy_args(p)
     _material_args(p)
     p.set_defaults(handler=_drive)
     p = dsub.add_parser("shear", help="simple shear at constant shear rate")
     p.add_argument("--rate", type=float, required=True)
     p.add_argument("--gamma", type=float, default=1.0)
-    p.add_argument("--steps", type=int, default=500)
+    p.add_argument("--steps", type=int, default=500, help="output rows (default 500; the accuracy is --rtol's)")
     p.add_argument("--out", required=True)
     p.add_argument("--plot")
+    _accuracy_args(p)
     _material_args(p)
     p.set_defaults(handler=_drive)
     p = dsub.add_parser("sequence", help="load-unload-relax: JSON list of {'to': eps, 'rate': r} / {'hold': s}")
     p.add_argument("segments", help='JSON text or file, e.g. \'[{"to": -0.3, "rate": 1e-2}, {"to": -0.1, "rate": 1e-2}, {"hold": 100}]\'')
     p.add_argument("--out", required=True)
     p.add_argument("--plot")
+    _accuracy_args(p)
     _material_args(p)
     p.set_defaults(handler=_drive)
 
@@ -122,7 +144,7 @@ def _drive(args) -> int:
     mat = _load_material(args)
     if args.case in ("uniaxial", "uniaxial-strain"):
         fn = drivers.uniaxial_stress if args.case == "uniaxial" else drivers.uniaxial_strain
-        df = fn(mat, args.rate, args.strain, args.mode, args.steps, args.temperature, args.thermal)
+        df = fn(mat, args.rate, args.strain, args.mode, args.steps, args.temperature, args.thermal, rtol=_rtol(args))
     elif args.case == "history":
         path = Path(args.table)
         if not path.is_file():
@@ -132,16 +154,17 @@ def _drive(args) -> int:
             if col not in tab:
                 raise InputError(f"{path}: missing column {col!r} (have {', '.join(tab.columns)})")
         df = drivers.strain_history(mat, tab["time_s"].to_numpy(), tab["true_strain"].to_numpy(), args.mode,
-                                    args.temperature, args.thermal)
+                                    args.temperature, args.thermal, rtol=_rtol(args))
     elif args.case == "shear":
-        df = drivers.simple_shear(mat, args.rate, args.gamma, args.steps, args.temperature, args.thermal)
+        df = drivers.simple_shear(mat, args.rate, args.gamma, args.steps, args.temperature, args.thermal,
+                                  rtol=_rtol(args))
     else:
         text = Path(args.segments).read_text() if Path(args.segments).is_file() else args.segments
         try:
             segs = json.loads(text)
         except json.JSONDecodeError as exc:
             raise InputError(f"segments are not valid JSON: {exc}") from None
-        df = drivers.load_unload_relax(mat, segs, args.temperature, args.thermal)
+        df = drivers.load_unload_relax(mat, segs, args.temperature, args.thermal, rtol=_rtol(args))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     df.to_csv(out, index=False)
@@ -175,7 +198,7 @@ def _demo(args) -> int:
     for rate in args.rates:
         adi = resolve_thermal(args.thermal, strain=args.strain, strain_rate_1_per_s=rate).adiabatic
         df = drivers.uniaxial_stress(mat, rate, args.strain, "compression", args.steps, args.temperature,
-                                     "adiabatic" if adi else "isothermal")
+                                     "adiabatic" if adi else "isothermal", rtol=_rtol(args))
         df.insert(0, "strain_rate_1_per_s", rate)
         df.insert(1, "thermal", "adiabatic" if adi else "isothermal")
         df.to_csv(out / f"compression_{rate:g}_per_s.csv", index=False)

@@ -1,17 +1,31 @@
 """Material-point drivers: produce F(t) for a load case and solve the free components.
 
-Every driver runs a compiled loop (``drive_uniaxial`` / ``drive_mixed`` in the kernel module) that
-calls the same ``point_update`` as the FE module, and returns a :class:`pandas.DataFrame` with one
-row per increment (see :func:`to_frame` for the columns).
+Every driver runs a compiled loop in the kernel module (``drive_uniaxial_adaptive`` /
+``drive_mixed_adaptive``, or with ``rtol=None`` the fixed-increment ``drive_uniaxial`` /
+``drive_mixed``) that calls the same ``point_update`` as the FE module, and returns a
+:class:`pandas.DataFrame` with one row per output time (see :func:`to_frame` for the columns).
+
+Accuracy (error control, on by default): every row is within ``rtol`` (default
+:data:`DEFAULT_RTOL` = 1e-3) of the largest stress of the curve from the converged answer of the
+model, through yield and after it.  Each step is integrated with the kernel's backward-Euler update
+over h and over two h/2 (step doubling); their difference is the error estimate, the accepted state
+is their Richardson extrapolation (second order), the step size follows the estimate (small where
+the flow switches on), and rows between steps come from a quadratic through the step's states
+whose error is estimated and controlled too.  ``n_steps`` (and the record's samples of
+:func:`strain_history`) set the output rows only, not the accuracy.  ``rtol=None`` runs the previous
+scheme: one backward-Euler increment per row (first order; what the FE code does per time step).
+Measured accuracy and cost: ``benchmarks/bench_drivers.py`` and docs/drivers.md.
 
 Sign convention: tension positive (``true_strain`` and stresses are signed).  Compression tests
 have negative ``true_strain`` and ``sigma_11``; the ``*_mag`` columns hold magnitudes as data files do.
 
-Tolerances (MTest style, stated): the free stress components of uniaxial stress satisfy
-``|sigma_22| <= max(rtol |sigma_11|, atol)`` with ``rtol = 1e-8``, ``atol = 1e-3 Pa``; the mixed
-driver uses ``max(rtol ||sigma||, atol)`` on every stress-controlled component.  On failure an
-increment is split into up to 32 sub-increments; if it still fails :class:`DriverError` names the
-step, time and values.
+Equilibrium tolerances (MTest style, stated): the free stress components of uniaxial stress satisfy
+``|sigma_22| <= max(eq_rtol |sigma_11|, eq_atol)`` with ``eq_rtol = 1e-8``, ``eq_atol = 1e-3 Pa``
+in every kernel solve (rows interpolated between steps: to a few times that); the mixed driver uses
+``max(eq_rtol ||sigma||, eq_atol)`` on every stress-controlled component.  A failed kernel call or
+free-component Newton shrinks the step (error control: 4x, up to 40 times in a row; fixed
+increments: split into up to 32 sub-increments); if it still fails :class:`DriverError` names the
+row, time and values.
 """
 from __future__ import annotations
 
@@ -38,7 +52,21 @@ __all__ = [
     "mixed",
     "constant_rate_path",
     "segments_path",
+    "breakpoints",
+    "DEFAULT_RTOL",
 ]
+
+#: default accuracy of every driver: each output row within this fraction of the curve's largest
+#: stress from the converged answer (``rtol=None``: fixed increments, no error control)
+DEFAULT_RTOL = 1e-3
+
+#: driver-private statuses of the error-controlled loops (``ST_ERRCTL``, ``ST_NEAR_LOCK_N/I`` and
+#: ``LOCK_GUARD`` = 0.999 in the kernel module)
+_ST_ERRCTL = 100
+_PRIVATE = {101: "network N reached its locking stretch (lambda/lambda_L >= 0.999, where the error-controlled "
+                 "drivers stop)",
+            102: "network I reached its locking stretch (lambda_e/lambda_L >= 0.999, where the error-controlled "
+                 "drivers stop)"}
 
 MODES = ("compression", "tension")
 
@@ -65,16 +93,37 @@ def _adiabatic(thermal: str, strain: float, rate: float) -> bool:
     return resolve_thermal(thermal, strain=strain, strain_rate_1_per_s=rate).adiabatic
 
 
-def constant_rate_path(rate: float, strain: float, n_steps: int, mode: str = "compression"):
-    """Times [s] and signed axial true strain of a constant-true-strain-rate ramp to ``|strain|``."""
+def constant_rate_path(rate: float, strain: float, n_steps: int, mode: str = "compression", at=None):
+    """Times [s] and signed axial true strain of a constant-true-strain-rate ramp to ``|strain|``:
+    ``n_steps`` equal increments, plus rows at the strain magnitudes ``at`` (if given; values in
+    (0, |strain|), merged and sorted)."""
     rate = _check_positive("strain rate", rate)
     strain = _check_positive("strain magnitude", strain)
     n_steps = int(n_steps)
     if n_steps < 1:
         raise DriverInputError(f"n_steps must be >= 1, got {n_steps}")
     sign = _mode_sign(mode)
-    t = np.linspace(0.0, strain / rate, n_steps + 1)
-    return t, sign * rate * t
+    if at is None:
+        t = np.linspace(0.0, strain / rate, n_steps + 1)
+        return t, sign * rate * t
+    x = _merge_rows(np.linspace(0.0, strain, n_steps + 1), at, strain, "output strains")
+    return x / rate, sign * x
+
+
+def _merge_rows(x, at, end: float, what: str):
+    """``x`` with the values ``at`` (magnitudes in [0, end]) merged in, sorted, without duplicates."""
+    a = np.asarray(at, dtype=float).ravel()
+    bad = np.flatnonzero(~np.isfinite(a) | (a < 0.0) | (a > end * (1.0 + 1e-12)))
+    if bad.size:
+        raise DriverInputError(f"{what}: value {a[bad[0]]!r} at position {bad[0]} is outside [0, {end:g}]")
+    x = np.unique(np.concatenate([x, np.minimum(a, end)]))
+    # values closer than 1e-12 of the range are one row
+    keep = np.concatenate([[True], np.diff(x) > 1e-12 * end])
+    keep[-1] = True
+    x = x[keep]
+    if x.size > 2 and x[-1] - x[-2] <= 1e-12 * end:
+        x = np.delete(x, -2)
+    return x
 
 
 def segments_path(segments: Sequence[Mapping], max_increment: float = 2e-3, hold_steps: int = 50):
@@ -113,6 +162,32 @@ def _mode_sign(mode: str) -> float:
     return -1.0 if mode == "compression" else 1.0
 
 
+def _check_rtol(rtol):
+    """``rtol`` of the error control: None (fixed increments) or a number in [1e-7, 0.5]."""
+    if rtol is None:
+        return None
+    r = float(rtol)
+    if not (1e-7 <= r <= 0.5):
+        raise DriverInputError(f"rtol must be None (fixed increments) or in [1e-7, 0.5], got {rtol!r}")
+    return r
+
+
+def breakpoints(t, path) -> np.ndarray:
+    """Rows where a piecewise-linear path (``path``: (n,) or (n, k) values at the times ``t``)
+    changes slope by more than 1e-9 relative, and the last row: the error-controlled loops stop a
+    step there; between breakpoints a step may span several rows (dense output)."""
+    t = np.asarray(t, dtype=float)
+    path = np.asarray(path, dtype=float).reshape(t.size, -1)
+    brk = np.zeros(t.size, dtype=np.bool_)
+    brk[-1] = True
+    if t.size > 2:
+        s = np.diff(path, axis=0) / np.diff(t)[:, None]
+        jump = np.abs(s[1:] - s[:-1])
+        scale = np.maximum(np.abs(s[1:]), np.abs(s[:-1]))
+        brk[1:-1] = np.any(jump > 1e-9 * scale, axis=1)
+    return brk
+
+
 def _check_path(t, eps, what: str = "strain history"):
     t = np.ascontiguousarray(t, dtype=float)
     eps = np.ascontiguousarray(eps, dtype=float)
@@ -131,7 +206,8 @@ def _check_path(t, eps, what: str = "strain history"):
 
 
 # ----------------------------------------------------------------------------- outputs
-def to_frame(material: Material, t, F, sig, theta, state, diss, iters) -> pd.DataFrame:
+def to_frame(material: Material, t, F, sig, theta, state, diss, iters, substeps=None,
+             rtol: float | None = None) -> pd.DataFrame:
     """DataFrame of a driver run.
 
     Columns: ``time_s``; ``true_strain`` (axial log strain ln F_11, signed) and ``true_stress_MPa``
@@ -139,7 +215,11 @@ def to_frame(material: Material, t, F, sig, theta, state, diss, iters) -> pd.Dat
     ``temperature_K``; ``eps_p`` (eq. 8); ``gdot_p_1_per_s`` (eq. 6); ``plastic_work_J_per_m3``
     (integral of sigma_I : Dp); ``dissipation_J_per_m3`` (per increment); ``pressure_MPa``;
     ``chain_ratio_N``/``chain_ratio_I`` (chain stretch / locking stretch of each network);
-    ``iterations`` (kernel calls in the increment).
+    ``iterations`` (kernel calls spent on the row's interval: those of the integration steps that
+    end in it, rejected attempts included); ``substeps`` (accepted integration steps ending in the
+    row's interval: 0 for a row inside a longer step, 1 per row with fixed increments).
+    ``attrs``: ``material``, ``rtol`` (None: fixed increments), ``kernel_calls`` and ``steps``
+    (totals of the two counters).
     """
     d = {"time_s": t}
     with np.errstate(invalid="ignore"):
@@ -161,13 +241,29 @@ def to_frame(material: Material, t, F, sig, theta, state, diss, iters) -> pd.Dat
     d["chain_ratio_N"] = state[:, S_CHAIN_N]
     d["chain_ratio_I"] = state[:, S_CHAIN_I]
     d["iterations"] = iters
+    if substeps is None:
+        substeps = np.ones(len(t), dtype=np.int64)
+        substeps[0] = 0
+    d["substeps"] = substeps
     df = pd.DataFrame(d)
     df.attrs["material"] = material.params.name
+    df.attrs["rtol"] = rtol
+    df.attrs["kernel_calls"] = int(np.sum(iters))
+    df.attrs["steps"] = int(np.sum(substeps))
     return df
 
 
-def _raise(status: int, step: int, t, F, theta, what: str):
-    msg = STATUS_MESSAGES.get(int(status), f"status {status}")
+def _raise(status: int, step: int, t, F, theta, what: str, rtol: float | None = None):
+    if rtol is not None and int(status) == _ST_ERRCTL:
+        msg = (f"the error control could not meet rtol = {rtol:g} (40 step reductions in a row, a step below "
+               f"1e-14 of the run, or more than 10000 + 20 x rows steps)")
+    elif int(status) in _PRIVATE:
+        msg = _PRIVATE[int(status)]
+    elif rtol is not None and int(status) == 8:
+        msg = ("Newton on the free (stress-controlled) components did not converge, also after reducing the "
+               "step (h / 4, up to 40 times)")
+    else:
+        msg = STATUS_MESSAGES.get(int(status), f"status {status}")
     Fk = F[step - 1] if step > 0 else F[0]
     raise DriverError(
         f"{what}: increment {step} (t = {t[step]:.6g} s) failed: {msg}; "
@@ -178,33 +274,51 @@ def _raise(status: int, step: int, t, F, theta, what: str):
 
 # ----------------------------------------------------------------------------- drivers
 def uniaxial(material: Material, t, eps_axial, lateral_free: bool = True, temperature: float = 293.0,
-             adiabatic: bool = True, rtol: float = 1e-8, atol: float = 1e-3, max_iter: int = 30,
-             what: str = "uniaxial") -> pd.DataFrame:
-    """Uniaxial stress (``lateral_free``) or uniaxial strain along any axial true-strain history."""
+             adiabatic: bool = True, rtol: float | None = DEFAULT_RTOL, eq_rtol: float = 1e-8,
+             eq_atol: float = 1e-3, max_iter: int = 30, what: str = "uniaxial") -> pd.DataFrame:
+    """Uniaxial stress (``lateral_free``) or uniaxial strain along any axial true-strain history
+    (piecewise linear in time between the given rows; one output row per given time).
+
+    ``rtol``: accuracy of the error control (every row within ``rtol`` of the largest stress from
+    the converged answer); None: one fixed backward-Euler increment per row.  ``eq_rtol``,
+    ``eq_atol`` [Pa]: tolerance of the lateral equilibrium ``|sigma_22| <= max(eq_rtol |sigma_11|,
+    eq_atol)``; ``max_iter``: kernel calls per lateral solve.
+    """
     t, eps = _check_path(t, eps_axial)
     temperature = _check_positive("temperature [K]", temperature)
+    rtol = _check_rtol(rtol)
     n = t.size
     ns = material.n_state
     out_F = np.empty((n, 3, 3)); out_sig = np.empty((n, 3, 3)); out_th = np.empty(n)
     out_st = np.empty((n, ns)); out_d = np.empty(n); out_it = np.empty(n, dtype=np.int64)
     st0 = material.init_state(1, temperature)[0]
-    status, step = material.compiled.drive_uniaxial(
-        t, eps, bool(lateral_free), temperature, st0, material.vector, bool(adiabatic), float(rtol), float(atol),
-        int(max_iter), out_F, out_sig, out_th, out_st, out_d, out_it)
+    if rtol is None:
+        out_ns = None
+        status, step = material.compiled.drive_uniaxial(
+            t, eps, bool(lateral_free), temperature, st0, material.vector, bool(adiabatic), float(eq_rtol),
+            float(eq_atol), int(max_iter), out_F, out_sig, out_th, out_st, out_d, out_it)
+    else:
+        out_ns = np.empty(n, dtype=np.int64)
+        status, step = material.compiled.drive_uniaxial_adaptive(
+            t, eps, breakpoints(t, eps), bool(lateral_free), temperature, st0, material.vector, bool(adiabatic),
+            float(eq_rtol), float(eq_atol), int(max_iter), rtol, out_F, out_sig, out_th, out_st, out_d, out_it,
+            out_ns)
     if status != 0:
-        _raise(status, step, t, out_F, out_th, what)
-    return to_frame(material, t, out_F, out_sig, out_th, out_st, out_d, out_it)
+        _raise(status, step, t, out_F, out_th, what, rtol)
+    return to_frame(material, t, out_F, out_sig, out_th, out_st, out_d, out_it, out_ns, rtol)
 
 
 def uniaxial_stress(material: Material, rate: float, strain: float, mode: str = "compression",
                     n_steps: int = 1000, temperature: float = 293.0, thermal: str = "adiabatic",
-                    **kw) -> pd.DataFrame:
+                    at=None, **kw) -> pd.DataFrame:
     """Uniaxial stress at constant true strain rate ``rate`` [1/s] to true strain ``|strain|``.
 
     ``mode``: ``compression`` or ``tension``; ``thermal``: ``adiabatic``, ``isothermal`` or ``auto``
-    (see :mod:`bcpmat.thermal`).
+    (see :mod:`bcpmat.thermal`).  Output rows: ``n_steps`` equal strain increments, plus rows at the
+    strain magnitudes ``at`` if given (e.g. a measured curve's points).  Accuracy: ``rtol`` (default
+    :data:`DEFAULT_RTOL`; see :func:`uniaxial` for the other keywords), independent of ``n_steps``.
     """
-    t, eps = constant_rate_path(rate, strain, n_steps, mode)
+    t, eps = constant_rate_path(rate, strain, n_steps, mode, at)
     adi = _adiabatic(thermal, strain, rate)
     return uniaxial(material, t, eps, True, temperature, adi,
                     what=f"uniaxial-stress {mode} at {rate:g} 1/s", **kw)
@@ -212,23 +326,35 @@ def uniaxial_stress(material: Material, rate: float, strain: float, mode: str = 
 
 def uniaxial_strain(material: Material, rate: float, strain: float, mode: str = "compression",
                     n_steps: int = 1000, temperature: float = 293.0, thermal: str = "adiabatic",
-                    **kw) -> pd.DataFrame:
-    """Uniaxial strain (lateral stretches held at 1) at constant axial true strain rate."""
-    t, eps = constant_rate_path(rate, strain, n_steps, mode)
+                    at=None, **kw) -> pd.DataFrame:
+    """Uniaxial strain (lateral stretches held at 1) at constant axial true strain rate; rows and
+    accuracy as :func:`uniaxial_stress`."""
+    t, eps = constant_rate_path(rate, strain, n_steps, mode, at)
     adi = _adiabatic(thermal, strain, rate)
     return uniaxial(material, t, eps, False, temperature, adi,
                     what=f"uniaxial-strain {mode} at {rate:g} 1/s", **kw)
 
 
 def strain_history(material: Material, time_s, true_strain, mode: str = "compression",
-                   temperature: float = 293.0, thermal: str = "adiabatic", max_increment: float = 5e-4,
-                   min_substeps: int = 4, **kw) -> pd.DataFrame:
+                   temperature: float = 293.0, thermal: str = "adiabatic", max_increment: float | None = None,
+                   min_substeps: int | None = None, rtol: float | None = DEFAULT_RTOL, **kw) -> pd.DataFrame:
     """Uniaxial stress following a measured true-strain history (e.g. a Hopkinson-bar record).
 
     ``true_strain`` are magnitudes for ``mode`` (as in data files; signed values are accepted too
-    when they carry the mode's sign).  Intervals whose strain change exceeds ``max_increment`` are
-    subdivided linearly so that accuracy does not depend on the record's sampling.
+    when they carry the mode's sign); the strain is linear in time between samples.  Output rows:
+    the record's times (and a row at strain 0 first when the record does not start there); with
+    ``max_increment`` / ``min_substeps`` each interval is also cut into rows of at most
+    ``max_increment`` strain and at least ``min_substeps`` rows.  Accuracy: ``rtol`` as for
+    :func:`uniaxial`, independent of the record's sampling.  With ``rtol=None`` (fixed increments)
+    the defaults are the previous ones, ``max_increment = 5e-4``, ``min_substeps = 4``, and those
+    rows are the increments.
     """
+    rtol = _check_rtol(rtol)
+    if rtol is None:
+        max_increment = 5e-4 if max_increment is None else max_increment
+        min_substeps = 4 if min_substeps is None else min_substeps
+    max_increment = np.inf if max_increment is None else _check_positive("max_increment", max_increment)
+    min_substeps = 1 if min_substeps is None else int(min_substeps)
     t, e = _check_path(time_s, true_strain, "strain history")
     sign = _mode_sign(mode)
     if np.all(e >= 0.0):
@@ -252,7 +378,7 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
     e2 = np.concatenate(ee)
     rate = np.max(np.abs(np.diff(e2) / np.diff(t2)))
     adi = _adiabatic(thermal, float(np.max(np.abs(e2))), float(rate))
-    return uniaxial(material, t2, e2, True, temperature, adi, what="strain-history uniaxial stress", **kw)
+    return uniaxial(material, t2, e2, True, temperature, adi, rtol=rtol, what="strain-history uniaxial stress", **kw)
 
 
 def load_unload_relax(material: Material, segments: Sequence[Mapping], temperature: float = 293.0,
@@ -270,20 +396,27 @@ _COMPS = {f"{i + 1}{j + 1}": 3 * i + j for i in range(3) for j in range(3)}
 
 
 def mixed(material: Material, time_s, prescribed: Mapping[str, object], temperature: float = 293.0,
-          adiabatic: bool = True, rtol: float = 1e-8, atol: float = 1e-3, max_iter: int = 25,
-          max_increment: float | None = None) -> pd.DataFrame:
+          adiabatic: bool = True, rtol: float | None = DEFAULT_RTOL, eq_rtol: float = 1e-8, eq_atol: float = 1e-3,
+          max_iter: int = 25, max_increment: float | None = None, what: str = "mixed driver") -> pd.DataFrame:
     """General mixed driver (MTest / matmodlab style).
 
     Parameters
     ----------
-    time_s : (n,) increasing times [s].
+    time_s : (n,) increasing times [s] (the output rows).
     prescribed : mapping ``component -> ("F", values)`` or ``("stress", values_Pa)``; components
         are ``"11" ... "33"``.  Components not named are F-controlled at their identity value
         (``F_ij = delta_ij``).  A stress-controlled off-diagonal ``ij`` needs ``ji`` F-controlled.
-        ``values`` are arrays of length n or scalars.
+        ``values`` are arrays of length n or scalars, linear in time between rows.
+    rtol : accuracy of the error control (see :func:`uniaxial`); None: one fixed backward-Euler
+        increment per row.
+    eq_rtol, eq_atol : tolerance ``|sigma_c - target| <= max(eq_rtol ||sigma||, eq_atol)`` [Pa] of
+        the stress-controlled components; ``max_iter``: Newton iterations per solve.
+    max_increment : if given, rows are added so that no F-controlled component moves more than this
+        between rows.
 
     Returns the driver DataFrame (see :func:`to_frame`).
     """
+    rtol = _check_rtol(rtol)
     t = np.ascontiguousarray(time_s, dtype=float)
     _check_path(t, np.zeros_like(t), "mixed driver")
     n = t.size
@@ -334,20 +467,38 @@ def mixed(material: Material, time_s, prescribed: Mapping[str, object], temperat
     out_F = np.empty((n, 3, 3)); out_sig = np.empty((n, 3, 3)); out_th = np.empty(n)
     out_st = np.empty((n, ns)); out_d = np.empty(n); out_it = np.empty(n, dtype=np.int64)
     st0 = material.init_state(1, temperature)[0]
-    status, step = material.compiled.drive_mixed(t, targets, ctrl, temperature, st0, material.vector, bool(adiabatic),
-                                             float(rtol), float(atol), int(max_iter), out_F, out_sig, out_th,
-                                             out_st, out_d, out_it)
+    if rtol is None:
+        out_ns = None
+        status, step = material.compiled.drive_mixed(t, targets, ctrl, temperature, st0, material.vector,
+                                                     bool(adiabatic), float(eq_rtol), float(eq_atol), int(max_iter),
+                                                     out_F, out_sig, out_th, out_st, out_d, out_it)
+    else:
+        out_ns = np.empty(n, dtype=np.int64)
+        status, step = material.compiled.drive_mixed_adaptive(
+            t, targets, ctrl, breakpoints(t, targets), temperature, st0, material.vector, bool(adiabatic),
+            float(eq_rtol), float(eq_atol), int(max_iter), rtol, out_F, out_sig, out_th, out_st, out_d, out_it, out_ns)
     if status != 0:
-        _raise(status, step, t, out_F, out_th, "mixed driver")
-    return to_frame(material, t, out_F, out_sig, out_th, out_st, out_d, out_it)
+        _raise(status, step, t, out_F, out_th, what, rtol)
+    return to_frame(material, t, out_F, out_sig, out_th, out_st, out_d, out_it, out_ns, rtol)
 
 
 def simple_shear(material: Material, rate: float, gamma: float, n_steps: int = 500,
-                 temperature: float = 293.0, thermal: str = "adiabatic") -> pd.DataFrame:
+                 temperature: float = 293.0, thermal: str = "adiabatic", at=None,
+                 rtol: float | None = DEFAULT_RTOL) -> pd.DataFrame:
     """Simple shear ``F = I + gamma(t) e1 x e2`` at constant shear rate ``rate`` [1/s] (all of F
-    prescribed; normal stresses develop freely).  ``F_12`` is the ``gamma`` column."""
+    prescribed; normal stresses develop freely).  ``F_12`` is the ``gamma`` column.  Rows:
+    ``n_steps`` equal increments plus the shear strains ``at`` if given; accuracy ``rtol``."""
     rate = _check_positive("shear rate", rate)
     gamma = _check_positive("shear strain", gamma)
-    t = np.linspace(0.0, gamma / rate, int(n_steps) + 1)
+    n_steps = int(n_steps)
+    if n_steps < 1:
+        raise DriverInputError(f"n_steps must be >= 1, got {n_steps}")
+    if at is None:
+        t = np.linspace(0.0, gamma / rate, n_steps + 1)
+        x = rate * t
+    else:
+        x = _merge_rows(np.linspace(0.0, gamma, n_steps + 1), at, gamma, "output shear strains")
+        t = x / rate
     adi = _adiabatic(thermal, gamma, rate)
-    return mixed(material, t, {"12": ("F", rate * t)}, temperature, adi)
+    return mixed(material, t, {"12": ("F", x)}, temperature, adi, rtol=rtol,
+                 what=f"simple shear at {rate:g} 1/s")

@@ -5,32 +5,38 @@ from bcpmat import drivers
 
 
 def test_mixed_driver_reproduces_uniaxial_stress(mat):
-    ref = drivers.uniaxial_stress(mat, 1e3, 0.5, n_steps=200)
+    """Fixed increments (rtol=None) on the same rows: the same increments, so to the Newton tolerances
+    (error-controlled: tests/bcpmat/test_drivers_accuracy.py)."""
+    ref = drivers.uniaxial_stress(mat, 1e3, 0.5, n_steps=200, rtol=None)
     t = ref["time_s"].to_numpy()
-    mix = drivers.mixed(mat, t, {"11": ("F", ref["F_11"].to_numpy()), "22": ("stress", 0.0), "33": ("stress", 0.0)})
+    mix = drivers.mixed(mat, t, {"11": ("F", ref["F_11"].to_numpy()), "22": ("stress", 0.0), "33": ("stress", 0.0)},
+                        rtol=None)
     assert np.allclose(mix["true_stress_MPa"], ref["true_stress_MPa"], rtol=1e-6, atol=1e-6)
     assert np.allclose(mix["F_22"], ref["F_22"], rtol=1e-9)
     assert np.max(np.abs(mix["sigma_22_MPa"])) < 1e-6
 
 
 def test_strain_history_follows_a_measured_record(mat):
-    """A Hopkinson-like record: ramp-up of the rate, plateau, unloading; sampled coarsely."""
+    """A Hopkinson-like record: ramp-up of the rate, plateau, unloading; sampled coarsely.  Rows at
+    the record's times (error-controlled default; its accuracy: test_drivers_accuracy.py)."""
     t = np.linspace(0, 100e-6, 60)
     rate = 3e3 * np.clip(t / 10e-6, 0, 1) * np.clip((90e-6 - t) / 10e-6, -1, 1)
     eps = np.concatenate([[0], np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))])
     df = drivers.strain_history(mat, t, eps, "compression")
-    assert np.interp(t[-1], df["time_s"], df["true_strain_mag"]) == pytest.approx(eps[-1], rel=1e-12)
-    # refinement: the subdivided run agrees with a finer subdivision
-    fine = drivers.strain_history(mat, t, eps, "compression", max_increment=5e-5, min_substeps=40)
-    coarse = drivers.strain_history(mat, t, eps, "compression", max_increment=2e-3, min_substeps=1)
-    s_f = np.interp(t, fine["time_s"], fine["true_stress_MPa"])
-    err = [np.max(np.abs(np.interp(t, d["time_s"], d["true_stress_MPa"]) - s_f)) for d in (coarse, df)]
-    # default sub-increments (>= 4 per interval, <= 5e-4 strain) stay within 0.8 % of the peak
-    # (measured 0.56 %; first order: 1.65, 0.48, 0.12 MPa for 2e-3/1, 5e-4/4, 1.25e-4/16)
-    assert err[1] < 0.4 * err[0]
-    assert err[1] < 0.008 * np.max(np.abs(s_f))
+    assert np.array_equal(df["time_s"].to_numpy(), t)
+    assert df["true_strain_mag"].iloc[-1] == pytest.approx(eps[-1], rel=1e-12)
+    assert df["substeps"].sum() >= len(t) - 1       # every sample where the rate changes ends a step
     # unloading at the end: stress magnitude falls from its peak
     assert df["true_stress_MPa_mag"].iloc[-1] < 0.8 * df["true_stress_MPa_mag"].max()
+    # fixed increments (rtol=None): the record is subdivided, first order in the subdivision
+    fine = drivers.strain_history(mat, t, eps, "compression", rtol=None, max_increment=5e-5, min_substeps=40)
+    coarse = drivers.strain_history(mat, t, eps, "compression", rtol=None, max_increment=2e-3, min_substeps=1)
+    dflt = drivers.strain_history(mat, t, eps, "compression", rtol=None)     # <= 5e-4 strain, >= 4 per interval
+    s_f = np.interp(t, fine["time_s"], fine["true_stress_MPa"])
+    err = [np.max(np.abs(np.interp(t, d["time_s"], d["true_stress_MPa"]) - s_f)) for d in (coarse, dflt)]
+    # measured 1.65, 0.48 MPa (0.56 % of the peak)
+    assert err[1] < 0.4 * err[0]
+    assert err[1] < 0.008 * np.max(np.abs(s_f))
 
 
 def test_load_unload_relax(mat):

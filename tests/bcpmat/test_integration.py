@@ -14,7 +14,7 @@ def test_convergence_order_backward_euler(mat):
     probe = np.array([0.05, 0.1, 0.3, 0.6, 1.0])
 
     def at(n):
-        df = drivers.uniaxial_stress(mat, 1e3, 1.0, n_steps=n)
+        df = drivers.uniaxial_stress(mat, 1e3, 1.0, n_steps=n, rtol=None)   # fixed increments: the kernel's order
         return df["true_stress_MPa_mag"].to_numpy()[(probe * n).round().astype(int)]
 
     ref = at(25600)

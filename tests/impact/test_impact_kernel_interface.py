@@ -24,7 +24,7 @@ STRAIN = 0.8
 @pytest.fixture(scope="module")
 def driven():
     mat = bcpmat.Material(bcpmat.presets.table2())
-    return drivers.uniaxial_stress(mat, RATE, STRAIN, n_steps=400)
+    return drivers.uniaxial_stress(mat, RATE, STRAIN, n_steps=400, rtol=None)   # one kernel increment per row
 
 
 def _replay(df, n_points, threads):
