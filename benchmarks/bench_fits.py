@@ -6,6 +6,14 @@ Table 2 preset with 1 % noise), from a start perturbed by 10-30 %.
 Prints the wall time, the number of model evaluations of the set, the set NMAD and the recovered
 parameters, serially and with a 2-process pool.  Goal: under 60 s on the 2-core machine.
 
+Measured (one core, 2-core machine; before/after runs interleaved, load average ~5 from other
+jobs): with fixed increments (``N_STEPS = 400`` increments per curve, 1207 kernel calls, 5 % off near
+yield) 4.4-4.6 s for 151 evaluations of the set (29.8 ms each; 3.1 s at load 0.6); with the drivers'
+error control (rows at the curves' points, ~600 kernel calls per curve, within 1.3e-4 of the
+converged curves) 4.9-5.0 s for 175 evaluations (28.2 ms each): 1.1x the wall time for 16 % more
+evaluations (the optimiser's path changes with the model), 0.95x per evaluation.  Set NMAD 0.802 %
+-> 0.795 % (1 % noise).
+
 Run: python benchmarks/bench_fits.py
 """
 import time
