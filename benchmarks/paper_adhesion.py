@@ -115,7 +115,12 @@ def main(argv=None):
                 "temperature 350 K": replace(table3(), region_switch=350.0),
                 "rate 11 m/s": replace(table3(), region_rule="rate", region_switch=11.0),
                 "region I only": replace(table3(), region_rule="I"),
-                "region III only": replace(table3(), region_rule="III")}
+                "region III only": replace(table3(), region_rule="III"),
+                "T_s, rate clamped to Table 3's ranges": replace(table3(), outside_range="clamp"),
+                "clamped, rate rule 11 m/s": replace(table3(), outside_range="clamp", region_rule="rate",
+                                                     region_switch=11.0),
+                "bonding only at T_s >= 330 K": replace(table3(), bonding="threshold", bond_temperature=330.0),
+                "latched at damage onset": replace(table3(), latch_fraction=1.0)}
     var = {}
     for name, law in variants.items():
         w = run_sweep(parse_velocities("50:600:50"), out / f"variant_{name.replace(' ', '_')}", adhesion=law,

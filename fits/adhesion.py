@@ -228,7 +228,7 @@ def _region_law(template, region, c):
         return AdhesionModel(regions=regs, ratio=template.ratio, region_rule=region, bonding=template.bonding,
                              bond_pressure=template.bond_pressure, bond_temperature=template.bond_temperature,
                              gc_update=template.gc_update, latch_fraction=template.latch_fraction,
-                             name=f"direct fit, region {region}").to_dict()
+                             outside_range=template.outside_range, name=f"direct fit, region {region}").to_dict()
     except BcpError:
         regs[region] = Region(0.0, 0.0, 0.0, old.delta_f)
         return AdhesionModel(regions=regs, ratio=template.ratio, region_rule=region, name="direct fit").to_dict()
@@ -487,6 +487,7 @@ def _write(out, summary, template, fits, testset):
                                region_switch=template.region_switch, mode=template.mode, bonding=template.bonding,
                                bond_pressure=template.bond_pressure, bond_temperature=template.bond_temperature,
                                gc_update=template.gc_update, latch_fraction=template.latch_fraction,
+                               outside_range=template.outside_range,
                                name=f"eq. 19 fitted to {testset.name}", notes=f"bcp fit-adhesion; template {d['name']}")
         fitted.to_json(out / "adhesion_fitted.json")
     lines = [f"# Adhesion calibration: {testset.name}", "",

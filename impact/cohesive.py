@@ -115,6 +115,7 @@ RULES = ("temperature", "rate", "velocity", "I", "III")
 MODES = ("cohesive", "perfect")
 BONDING = ("immediate", "threshold")
 GC_UPDATE = ("latch", "continuous")
+OUTSIDE_RANGE = ("extrapolate", "clamp")
 #: default switch of each rule (K, m/s, m/s)
 DEFAULT_SWITCH = {"temperature": 330.0, "rate": 11.0, "velocity": 500.0}
 
@@ -135,6 +136,9 @@ class AdhesionModel:
     bond_temperature : K, threshold bonding: temperature a node needs to bond (0: none)
     gc_update : "latch" | "continuous"
     latch_fraction : latch G_c and the region once delta_m >= latch_fraction * delta_c, in [0, 1]
+    outside_range : "extrapolate" (default: eq. 19 as written for any T_s, delta_dot) or "clamp"
+        (T_s and delta_dot limited to the region's calibrated ranges ``Region.T_range``,
+        ``Region.rate_range`` before eq. 19 is evaluated; an unknown range does not clamp)
     name, notes : free text
     """
 
@@ -148,6 +152,7 @@ class AdhesionModel:
     bond_temperature: float = 0.0
     gc_update: str = "latch"
     latch_fraction: float = 0.05
+    outside_range: str = "extrapolate"
     name: str = "adhesion"
     notes: str = ""
 
@@ -169,7 +174,8 @@ class AdhesionModel:
                     f"negative for every temperature and separation rate >= 0 (clamped to 0 everywhere: no adhesion)")
         if not (isinstance(self.ratio, (int, float)) and 0.0 < self.ratio < 1.0):
             raise AdhesionError(f"adhesion model {self.name!r}: delta_c/delta_f = {self.ratio!r} must be in (0, 1)")
-        for attr, allowed in (("region_rule", RULES), ("mode", MODES), ("bonding", BONDING), ("gc_update", GC_UPDATE)):
+        for attr, allowed in (("region_rule", RULES), ("mode", MODES), ("bonding", BONDING), ("gc_update", GC_UPDATE),
+                              ("outside_range", OUTSIDE_RANGE)):
             if getattr(self, attr) not in allowed:
                 raise AdhesionError(f"adhesion model {self.name!r}: {attr} = {getattr(self, attr)!r}; choose one of {allowed}")
         if self.region_switch is None:
@@ -217,12 +223,18 @@ class AdhesionModel:
         """The float vector the contact kernel reads (layout ``P_*`` below)."""
         m = self.for_velocity(velocity)
         rule = {"temperature": 0.0, "rate": 1.0, "I": 2.0, "III": 3.0}[m.region_rule]
-        rI, rIII = m.regions["I"], m.regions["III"]
-        return np.array([1.0 if m.mode == "perfect" else 0.0,
-                         1.0 if m.bonding == "threshold" else 0.0,
-                         m.bond_pressure, m.bond_temperature, rule, float(m.region_switch), m.ratio,
-                         m.latch_fraction if m.gc_update == "latch" else -1.0,
-                         rI.c1, rI.c2, rI.c3, rI.delta_f, rIII.c1, rIII.c2, rIII.c3, rIII.delta_f])
+        head = [1.0 if m.mode == "perfect" else 0.0, 1.0 if m.bonding == "threshold" else 0.0,
+                m.bond_pressure, m.bond_temperature, rule, float(m.region_switch), m.ratio,
+                m.latch_fraction if m.gc_update == "latch" else -1.0, 1.0 if m.outside_range == "clamp" else 0.0]
+
+        def lim(x, default):
+            return default if not math.isfinite(x) else x
+
+        for key in ("I", "III"):
+            r = m.regions[key]
+            head += [r.c1, r.c2, r.c3, r.delta_f, lim(r.T_range[0], -1e300), lim(r.T_range[1], 1e300),
+                     lim(r.rate_range[0], -1e300), lim(r.rate_range[1], 1e300)]
+        return np.array(head)
 
     # ------------------------------------------------------------------ JSON
     def to_dict(self) -> dict:
@@ -236,7 +248,8 @@ class AdhesionModel:
                 "ratio_delta_c_over_delta_f": self.ratio, "region_rule": self.region_rule,
                 "region_switch": self.region_switch, "mode": self.mode, "bonding": self.bonding,
                 "bond_pressure_Pa": self.bond_pressure, "bond_temperature_K": self.bond_temperature,
-                "gc_update": self.gc_update, "latch_fraction": self.latch_fraction}
+                "gc_update": self.gc_update, "latch_fraction": self.latch_fraction,
+                "outside_range": self.outside_range}
 
     def to_json(self, path) -> Path:
         path = Path(path)
@@ -255,7 +268,8 @@ class AdhesionModel:
             raise AdhesionError(f"{where}'regions' must be an object with the keys 'I' and 'III', got {regs!r}")
         regions = {k: _region_from(v, f"{where}region {k}: ") for k, v in regs.items()}
         known = {"format", "name", "notes", "regions", "ratio_delta_c_over_delta_f", "region_rule", "region_switch",
-                 "mode", "bonding", "bond_pressure_Pa", "bond_temperature_K", "gc_update", "latch_fraction"}
+                 "mode", "bonding", "bond_pressure_Pa", "bond_temperature_K", "gc_update", "latch_fraction",
+                 "outside_range"}
         unknown = set(d) - known
         if unknown:
             raise AdhesionError(f"{where}unknown field(s) {sorted(unknown)}; known: {sorted(known)}")
@@ -264,7 +278,7 @@ class AdhesionModel:
                                 ("region_switch", "region_switch", _number), ("mode", "mode", str),
                                 ("bonding", "bonding", str), ("bond_pressure_Pa", "bond_pressure", _number),
                                 ("bond_temperature_K", "bond_temperature", _number), ("gc_update", "gc_update", str),
-                                ("latch_fraction", "latch_fraction", _number)):
+                                ("latch_fraction", "latch_fraction", _number), ("outside_range", "outside_range", str)):
             if key in d and d[key] is not None:
                 try:
                     kw[attr] = conv(d[key])
@@ -361,9 +375,10 @@ C_BOND, C_D, C_DMAX, C_DS, C_DMP, C_GC, C_REG, C_LATCH, C_TN, C_TS, C_DNP, C_WOR
 #: bond states
 B_NONE, B_BONDED, B_FAILED = 0.0, 1.0, 2.0
 #: kernel parameter vector (AdhesionModel.kernel_params)
-P_PERFECT, P_THRESH, P_PBOND, P_TBOND, P_RULE, P_SWITCH, P_RATIO, P_LATCH = range(8)
+P_PERFECT, P_THRESH, P_PBOND, P_TBOND, P_RULE, P_SWITCH, P_RATIO, P_LATCH, P_CLAMP = range(9)
 #: P_LATCH holds latch_fraction (>= 0) or -1 for gc_update = "continuous"
-P_REG0 = 8   #: c1, c2, c3, delta_f of region I, then of region III
+P_REG0 = 9   #: per region (I, then III) N_REG values: c1, c2, c3, delta_f, T_lo, T_hi, rate_lo, rate_hi
+N_REG = 8
 
 
 @njit(cache=True, inline="always")
@@ -379,7 +394,10 @@ def gc_law(p, T, rate):
         reg = 1 if T >= p[P_SWITCH] else 0
     else:
         reg = 1 if rate >= p[P_SWITCH] else 0
-    o = P_REG0 + 4 * reg
+    o = P_REG0 + N_REG * reg
+    if p[P_CLAMP] > 0.0:   # eq. 19 evaluated inside the region's calibrated ranges only
+        T = min(max(T, p[o + 4]), p[o + 5])
+        rate = min(max(rate, p[o + 6]), p[o + 7])
     g = p[o] + p[o + 1] * T + p[o + 2] * rate
     clamped = g < 0.0
     return (0.0 if clamped else g), reg, clamped, p[o + 3]

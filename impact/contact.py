@@ -31,7 +31,7 @@ from bcpmat.errors import InputError
 from .cohesive import (B_BONDED, B_FAILED, B_NONE, C_AREA, C_BOND, C_CLAMP, C_D, C_DMAX, C_DMP, C_DNP,
                        C_DS, C_GC, C_LATCH, C_PHI, C_RATE, C_REG, C_RLATCH, C_STORED, C_TBOND, C_TLATCH,
                        C_TN, C_TS, C_WORK, P_LATCH,
-                       N_CZ_STATE, P_PBOND, P_PERFECT, P_RATIO, P_REG0, P_TBOND, P_THRESH, damage_of,
+                       N_CZ_STATE, N_REG, P_PBOND, P_PERFECT, P_RATIO, P_REG0, P_TBOND, P_THRESH, damage_of,
                        gc_law)
 
 __all__ = ["ContactPair", "contact_kernel", "cohesive_contact_kernel", "tributary_areas", "contact_radius"]
@@ -307,7 +307,7 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
             if cz[k, C_LATCH] > 0.0:
                 G = cz[k, C_GC]
                 reg = int(cz[k, C_REG])
-                df = czp[P_REG0 + 4 * reg + 3]
+                df = czp[P_REG0 + N_REG * reg + 3]
             else:
                 G, reg, clamped, df = gc_law(czp, T_s[k], rate)
                 if clamped:

@@ -172,6 +172,22 @@ def test_rate_and_temperature_dependence_region_III(T, rate):
     assert node.state(C_PHI) == pytest.approx(expect * A, rel=1e-9)
 
 
+@pytest.mark.parametrize("outside, expect", [("extrapolate", -81.0 + 0.292 * 320.0 + 0.702 * 20.0),
+                                             ("clamp", -81.0 + 0.292 * 304.0 + 0.702 * 2.2)])
+def test_outside_the_calibrated_range(outside, expect):
+    """Table 3's region I was calibrated on T_s 298-304 K and 1.9-2.2 m/s: opened at 320 K and
+    20 m/s, eq. 19 is extrapolated (default) or evaluated at the range's edge (clamp)."""
+    from dataclasses import replace
+    model = replace(table3(), region_rule="I", outside_range=outside)
+    node = Node(model, T=320.0, dt=1e-10)
+    node.bond()
+    step = 20.0 * node.dt
+    s = step * np.arange(1, int(1.1 * DF / step) + 2)
+    _path(node, np.zeros_like(s), s)
+    assert node.state(C_GC) == pytest.approx(expect, rel=1e-9)
+    assert node.state(C_PHI) == pytest.approx(expect * A, rel=1e-9)
+
+
 def test_gc_latched_once_the_node_opens():
     """A temperature rise after the node started to open does not change its G_c."""
     model = AdhesionModel(regions=table3().regions, region_rule="I")
