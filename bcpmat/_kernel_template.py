@@ -886,7 +886,7 @@ ST_NEAR_LOCK_I = 102
 #: chain stretch / locking stretch at which the error-controlled drivers stop: closer to locking the
 #: network's stress diverges, the step size with it, and the free components of uniaxial stress
 #: can follow a branch of collapsing or exploding volume (J = 0.16 or 73 in the tests) that is no
-#: physical answer; the fixed-increment drivers stop there too, by overshooting the stretch
+#: physical answer (the fixed-increment drivers stop only when an increment overshoots the stretch)
 LOCK_GUARD = 0.999
 #: local tolerance as a fraction of the requested accuracy, and weight of the dense-output estimate
 #: (chosen from benchmarks/bench_drivers.py: on its 120 curves the global error stays a factor >= 3
