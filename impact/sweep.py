@@ -230,7 +230,8 @@ def run_sweep(velocities, out, *, material="table2", adhesion="table3", division
     n_workers = workers or os.cpu_count() or 1
     if executor is None and n_workers > 1:
         executor = own = process_pool(n_workers)
-    serial = executor is not None
+    # one core per run: in a pool of workers, or with a single worker in this process
+    serial = executor is not None or n_workers == 1
     rows: dict = {}
     say = progress or (lambda *a: None)
     t_start = time.perf_counter()
