@@ -166,6 +166,10 @@ class AdhesionModel:
                 v = getattr(r, f)
                 if not (isinstance(v, (int, float)) and math.isfinite(v)):
                     raise AdhesionError(f"adhesion model {self.name!r}: region {key} {f} = {v!r} is not a finite number")
+            for rng_name in ("T_range", "rate_range"):
+                lo, hi = getattr(r, rng_name)
+                if math.isfinite(lo) and math.isfinite(hi) and lo > hi:
+                    raise AdhesionError(f"adhesion model {self.name!r}: region {key} {rng_name} = ({lo}, {hi}): low > high")
             if not r.delta_f > 0:
                 raise AdhesionError(f"adhesion model {self.name!r}: region {key} delta_f = {r.delta_f!r} m must be > 0")
             if r.c1 < 0 and r.c2 <= 0 and r.c3 <= 0:
@@ -323,7 +327,7 @@ def _region_from(d, where) -> Region:
         raw = d[key]
         if isinstance(raw, dict):
             unit = raw.get("unit")
-            if unit not in units:
+            if not isinstance(unit, str) or unit not in units:
                 raise AdhesionError(f"{where}{key}: unit {unit!r} is not one of {list(units)}")
             raw, scale = raw.get("value"), units[unit]
         else:
@@ -342,8 +346,11 @@ def _region_from(d, where) -> Region:
             rng = d[key]
             if not (isinstance(rng, (list, tuple)) and len(rng) == 2):
                 raise AdhesionError(f"{where}{key} must be [low, high], got {rng!r}")
-            vals["T_range" if key == "T_range_K" else "rate_range"] = tuple(float(x) if x is not None else float("nan")
-                                                                           for x in rng)
+            try:
+                vals["T_range" if key == "T_range_K" else "rate_range"] = tuple(
+                    float("nan") if x is None else _number(x) for x in rng)
+            except (TypeError, ValueError):
+                raise AdhesionError(f"{where}{key} must be two numbers (or null), got {rng!r}") from None
     return Region(**vals)
 
 
