@@ -847,9 +847,10 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
 
 
 # ---------------------------------------------------------------------------------------------
-# Error-controlled drivers.  One loop (``_drive_adaptive``) for uniaxial stress/strain (kind 0)
-# and the mixed driver (kind 1); ``drive_uniaxial_adaptive`` / ``drive_mixed_adaptive`` are its
-# entries.  The method (docs/drivers.md, "Error control"):
+# Error-controlled drivers.  One loop (``_drive_adaptive``) for uniaxial stress/strain (``ctrl``
+# None) and the mixed driver (``ctrl`` the 9 controls); ``drive_uniaxial_adaptive`` /
+# ``drive_mixed_adaptive`` are its entries.  ``ctrl is None`` is resolved when numba compiles an
+# entry (dead-branch pruning), so each entry compiles only its own free-component solver.  The method (docs/drivers.md, "Error control"):
 #
 # * each step of size h is integrated three times with the kernel's backward-Euler update: once
 #   over h (Y1) and twice over h/2 (Ym at mid-step, Y2 at the end);
@@ -966,11 +967,40 @@ def _be_uniaxial(Yn, la1, lt_guess, dt, p, adiabatic, lateral_free, rtol, atol, 
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _gauss_solve(A, b, n):
+    """Solve ``A[:n, :n] x = b[:n]`` in place (x in ``b``, ``A`` overwritten) by Gaussian elimination
+    with partial pivoting; False when singular.  (np.linalg.solve would double the compile time.)"""
+    for k in range(n):
+        piv = k
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > abs(A[piv, k]):
+                piv = i
+        if not abs(A[piv, k]) > 0.0:
+            return False
+        if piv != k:
+            for j in range(n):
+                A[k, j], A[piv, j] = A[piv, j], A[k, j]
+            b[k], b[piv] = b[piv], b[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k, n):
+                A[i, j] -= f * A[k, j]
+            b[i] -= f * b[k]
+    for k in range(n - 1, -1, -1):
+        x = b[k]
+        for j in range(k + 1, n):
+            x -= A[k, j] * b[j]
+        b[k] = x / A[k, k]
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _be_mixed(Yn, tg, Fguess, ctrl, free_idx, n_free, dt, p, adiabatic, rtol, atol, max_iter, Y1,
               Fa, F1, sa, sb, sig, r, rp, Jac):
     """One backward-Euler increment of the mixed driver from the row ``Yn`` to the targets ``tg``
     (9 values: F_ij or sigma_ij [Pa] by ``ctrl``) over ``dt``; the free F components start from
-    ``Fguess`` (Newton with a finite-difference Jacobian, as ``drive_mixed``).
+    ``Fguess`` (Newton with a finite-difference Jacobian, as ``drive_mixed``; ``Jac`` and ``rp`` are
+    work arrays).
     Writes the row ``Y1``; returns (status, kernel calls)."""
     ns = sa.shape[1]
     for q in range(ns):
@@ -1011,16 +1041,13 @@ def _be_mixed(Yn, tg, Fguess, ctrl, free_idx, n_free, dt, p, adiabatic, rtol, at
             F1[0, i2, j2] -= h
             for q in range(n_free):
                 Jac[q, q2] = (rp[q] - r[q]) / h
-        A = np.empty((n_free, n_free))
-        bvec = np.empty(n_free)
         for q in range(n_free):
-            bvec[q] = -r[q]
-            for q2 in range(n_free):
-                A[q, q2] = Jac[q, q2]
-        dx = np.linalg.solve(A, bvec)
+            rp[q] = -r[q]
+        if not _gauss_solve(Jac, rp, n_free):
+            return ST_DRIVER, calls
         for q in range(n_free):
             c = free_idx[q]
-            F1[0, c // 3, c % 3] += dx[q]
+            F1[0, c // 3, c % 3] += rp[q]
     if not conv:
         return ST_DRIVER, calls
     # the last evaluation (at the converged F) left sigma, state and theta of F1
@@ -1095,10 +1122,10 @@ def _richardson(Yn, Y1, Ym, Y2, Ye, Yc):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _drive_adaptive(kind, t, targets, ctrl, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
+def _drive_adaptive(t, targets, ctrl, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
                     err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub):
-    """Error-controlled driver loop (see the section comment above).  ``kind`` 0: uniaxial,
-    ``targets[:, 0]`` the axial true strain; 1: mixed, ``targets`` the 9 components by ``ctrl``.
+    """Error-controlled driver loop (see the section comment above).  ``ctrl`` None: uniaxial,
+    ``targets[:, 0]`` the axial true strain; else mixed, ``targets`` the 9 components by ``ctrl``.
     ``brk[k]``: the path changes slope at row k (steps stop there; the last row is one).
     Returns (status, row)."""
     n = t.shape[0]
@@ -1126,14 +1153,14 @@ def _drive_adaptive(kind, t, targets, ctrl, brk, lateral_free, th0, st0, p, adia
     Jac = np.zeros((9, 9))
     free_idx = np.empty(9, dtype=np.int64)
     n_free = 0
-    if kind == 1:
+    if ctrl is not None:
         for c in range(9):
             if ctrl[c] == 1:
                 free_idx[n_free] = c
                 n_free += 1
     for i in range(3):
         Yn[Y_F + 4 * i] = 1.0
-    if kind == 1:
+    if ctrl is not None:
         for c in range(9):
             if ctrl[c] == 0:
                 Yn[Y_F + c] = targets[0, c]
@@ -1185,7 +1212,7 @@ def _drive_adaptive(kind, t, targets, ctrl, brk, lateral_free, th0, st0, p, adia
         fb = 1.0 if last else (tb - t[ka]) / (t[kb] - t[ka])
         fm = (tm - t[ka]) / (t[kb] - t[ka])
         # ---- three backward-Euler solves: h, h/2, h/2
-        if kind == 0:
+        if ctrl is None:
             eb = targets[ka, 0] + fb * (targets[kb, 0] - targets[ka, 0])
             em = targets[ka, 0] + fm * (targets[kb, 0] - targets[ka, 0])
             la_n = Yn[Y_F]
@@ -1295,7 +1322,7 @@ def _drive_adaptive(kind, t, targets, ctrl, brk, lateral_free, th0, st0, p, adia
                             Yr[q] = Yc[q] + (2.0 * th_ - 1.0) * b
                 _unit_det_fp(Yr)
                 # the prescribed components exactly as prescribed
-                if kind == 0:
+                if ctrl is None:
                     Yr[Y_F] = math.exp(targets[kn, 0])
                     if not lateral_free:
                         Yr[Y_F + 4] = 1.0
@@ -1316,7 +1343,7 @@ def _drive_adaptive(kind, t, targets, ctrl, brk, lateral_free, th0, st0, p, adia
         out_nsub[kr] += 1
         for q in range(ny):
             yd[q] = (Yn[q] - 4.0 * Yc[q] + 3.0 * Ye[q]) / hh
-        if kind == 0:
+        if ctrl is None:
             if lateral_free and abs(dl_b) > 1e-12:
                 rr = (math.log(Ye[Y_F + 4]) - math.log(lt_n)) / dl_b
                 if rr <= 0.0 and rr >= -1.0:
@@ -1347,8 +1374,7 @@ def drive_uniaxial_adaptive(t, eps_axial, brk, lateral_free, th0, st0, p, adiaba
     targets = np.zeros((n, 9))
     for k in range(n):
         targets[k, 0] = eps_axial[k]
-    ctrl = np.zeros(9, dtype=np.int64)
-    return _drive_adaptive(0, t, targets, ctrl, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
+    return _drive_adaptive(t, targets, None, brk, lateral_free, th0, st0, p, adiabatic, rtol, atol, max_iter,
                            err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub)
 
 
@@ -1357,5 +1383,5 @@ def drive_mixed_adaptive(t, targets, ctrl, brk, th0, st0, p, adiabatic, rtol, at
                          out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub):
     """Error-controlled ``drive_mixed`` (same components, controls and Newton tolerance), rows at the
     times ``t``; see ``drive_uniaxial_adaptive``."""
-    return _drive_adaptive(1, t, targets, ctrl, brk, False, th0, st0, p, adiabatic, rtol, atol, max_iter,
+    return _drive_adaptive(t, targets, ctrl, brk, False, th0, st0, p, adiabatic, rtol, atol, max_iter,
                            err_rtol, out_F, out_sig, out_theta, out_state, out_diss, out_iter, out_nsub)
