@@ -37,7 +37,7 @@ CASES = {
     ("table2", "shear", None, 1e-1, "adiabatic", 1.0): 2.5e-4,                      # 8.9e-5
     ("m14", "uniaxial_stress", "compression", 1e-1, "adiabatic", 1.0): 3.0e-4,      # 1.2e-4
     ("m2_q0_beta0", "uniaxial_stress", "compression", 1e3, "adiabatic", 1.0): 4.0e-4,  # 1.5e-4
-    ("stiff_m8", "uniaxial_stress", "tension", 1e1, "adiabatic", 0.6): 4.0e-4,      # 1.5e-4
+    ("stiff_m8", "uniaxial_stress", "tension", 1e1, "adiabatic", 0.6): 4.0e-4,      # 1.3e-4
 }
 
 
