@@ -20,7 +20,7 @@ __all__ = ["save_checkpoint", "load_checkpoint", "restore_checkpoint", "resume",
 _ARRAYS = ("x", "x_prev", "v_half", "v_full", "theta", "sigma", "eps_p", "plastic_work",
            "strain_rate", "trD", "dt_elem", "f", "f_old", "work", "ke_body")
 _SCALARS = ("t", "dt", "dt0", "step_count", "friction_work", "E0")
-_CONTACT = ("ut", "gap", "fn", "ft", "seg", "tpar", "extra_state")
+_CONTACT = ("ut", "gap", "fn", "ft", "seg", "tpar", "extra_state", "friction_acc")
 _SNAP = ("x", "v", "eps_p", "temperature_K", "mises_Pa", "pressure_Pa", "strain_rate_1_per_s",
          "sigma_Pa")
 

@@ -34,7 +34,8 @@ from .cohesive import (B_BONDED, B_FAILED, B_NONE, C_AREA, C_BOND, C_CLAMP, C_D,
                        N_CZ_STATE, N_REG, P_PBOND, P_PERFECT, P_RATIO, P_REG0, P_TBOND, P_THRESH, damage_of,
                        gc_law)
 
-__all__ = ["ContactPair", "contact_kernel", "cohesive_contact_kernel", "tributary_areas", "contact_radius"]
+__all__ = ["ContactPair", "contact_kernel", "cohesive_contact_kernel", "sphere_contact_kernel", "tributary_areas",
+           "contact_radius"]
 
 
 @dataclass
@@ -50,6 +51,8 @@ class ContactPair:
     friction : Coulomb coefficient mu (-)
     kappa : penalty scale (-), see module docstring
     heat_share : fraction of frictional heat given to the slave body (paper: 0.5)
+    normal_sign : +1 when the master's outward normal points to +z (a top face, the substrate),
+        -1 for a bottom face (the launch membrane's front face)
     adhesion : ``impact.cohesive.AdhesionModel`` or None; with it the pair runs
         :func:`cohesive_contact_kernel` and ``extra_state`` holds the per-slave cohesive state
     velocity : impact velocity (m/s) for an adhesion model whose region rule is ``velocity``
@@ -61,6 +64,7 @@ class ContactPair:
     friction: float = 0.0
     kappa: float = 0.5
     heat_share: float = 0.5
+    normal_sign: float = 1.0
     # per-slave state (updated in place by the kernel)
     ut: np.ndarray = field(default=None, repr=False)      # elastic tangential spring (m)
     gap: np.ndarray = field(default=None, repr=False)     # normal gap (m)
@@ -72,6 +76,8 @@ class ContactPair:
     adhesion: object = None
     velocity: float = 0.0
     adhesion_params: np.ndarray = field(default=None, repr=False)
+    ball: tuple = None            #: (centre node, radius) when the master is a rigid ball
+    friction_acc: np.ndarray = field(default=None, repr=False)   #: this pair's frictional work (J), [1]
 
     def __post_init__(self):
         self.slave = np.asarray(self.slave, dtype=np.int64)
@@ -89,6 +95,8 @@ class ContactPair:
                 setattr(self, name, np.zeros(ns))
         if self.seg is None:
             self.seg = -np.ones(ns, np.int64)
+        if self.friction_acc is None:
+            self.friction_acc = np.zeros(1)
         if self.extra_state is None:
             self.extra_state = np.zeros((ns, N_CZ_STATE if self.adhesion is not None else 0))
         if self.adhesion is not None:
@@ -104,14 +112,16 @@ class ContactPair:
 
     def state_arrays(self) -> dict:
         return {"ut": self.ut, "gap": self.gap, "fn": self.fn, "ft": self.ft, "seg": self.seg,
-                "tpar": self.tpar, "extra_state": self.extra_state}
+                "tpar": self.tpar, "extra_state": self.extra_state, "friction_acc": self.friction_acc}
 
 
 @njit(cache=True, inline="always")
-def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall):
+def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign):
     """Where slave ``k`` is relative to its master: (found, gap g [m, < 0 penetration], normal
     (nr, nz), tangent (tr, tz), reduced mass m* [kg], tangential relative displacement increment
-    ds [m], master segment j, position t on it)."""
+    ds [m], master segment j, position t on it).  The master's outward normal is its r-ordered
+    tangent turned by +90 degrees times ``nsign`` (+1 for a top face like the substrate's, -1 for
+    a bottom face like the launch membrane's front face)."""
     s = slave[k]
     pr = x[s, 0]
     pz = x[s, 1]
@@ -155,8 +165,8 @@ def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall):
     le = np.sqrt(er * er + ez * ez)
     tr_ = er / le
     tz_ = ez / le
-    nr_ = -tz_
-    nz_ = tr_
+    nr_ = -tz_ * nsign
+    nz_ = tr_ * nsign
     g = (pr - x[a, 0] - t * er) * nr_ + (pz - x[a, 1] - t * ez) * nz_
     mm = (1.0 - t) * mass[a] + t * mass[b]
     mstar = mass[s] * mm / (mass[s] + mm)
@@ -202,7 +212,7 @@ def _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_sha
 
 @njit(cache=True)
 def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu, ut, gap, fn,
-                   ft, seg, tpar, f_contact, heat_node, heat_share, search_depth):
+                   ft, seg, tpar, f_contact, heat_node, heat_share, search_depth, nsign=1.0):
     """Penalty contact forces of one pair at the current configuration.
 
     Accumulates the nodal contact forces (N) into ``f_contact`` and the frictional heat (J) of
@@ -219,7 +229,7 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
     for k in range(ns):
         s = slave[k]
         found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
-                                                                rigid, z_wall)
+                                                                rigid, z_wall, nsign)
         if not found:
             gap[k] = 1e30
             fn[k] = 0.0
@@ -249,7 +259,7 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
 @njit(cache=True)
 def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu, ut, gap,
                             fn, ft, seg, tpar, f_contact, heat_node, heat_share, search_depth,
-                            cz, czp, T_s, area, dt, t_now):
+                            cz, czp, T_s, area, dt, t_now, nsign=1.0):
     """:func:`contact_kernel` with the cohesive zone of ``impact.cohesive`` on every slave node.
 
     ``cz`` is the per-slave cohesive state (``impact.cohesive.CZ_STATE_NAMES``), ``czp`` the law's
@@ -282,7 +292,7 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
     for k in range(ns):
         s = slave[k]
         found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
-                                                                rigid, z_wall)
+                                                                rigid, z_wall, nsign)
         if not found:
             gap[k] = 1e30
             fn[k] = 0.0
@@ -388,6 +398,52 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
             omega2 = max(omega2, row_m[q] / mass[master[q]])
     dt_lim = 2.0 / np.sqrt(omega2) if omega2 > 0.0 else 1e300
     return dissipated, ncont, dt_lim, nclamp
+
+
+@njit(cache=True)
+def sphere_contact_kernel(x, x_prev, mass, slave, ball, radius, kappa, dt0, mu, ut, gap, fn, ft,
+                          f_contact, heat_node, heat_share):
+    """Penalty contact of slave nodes with a rigid sphere of ``radius`` centred on node ``ball``
+    (the launch ball; its node carries the ball's mass and receives the reaction).  Gap g = |x_s - c|
+    - R (< 0 inside), normal = (x_s - c)/|x_s - c|; k_n = kappa m*/dt0^2 with m* the reduced mass
+    of slave and ball; Coulomb friction as :func:`contact_kernel` (the ball's heat share is not
+    stored).  Returns (frictional dissipation [J], number of slaves in contact)."""
+    dissipated = 0.0
+    ncont = 0
+    cr, cz = x[ball, 0], x[ball, 1]
+    mb = mass[ball]
+    dcr, dcz = cr - x_prev[ball, 0], cz - x_prev[ball, 1]
+    no_master = np.zeros(0, np.int64)
+    for k in range(slave.shape[0]):
+        s = slave[k]
+        dr, dz = x[s, 0] - cr, x[s, 1] - cz
+        d = np.sqrt(dr * dr + dz * dz)
+        g = d - radius
+        gap[k] = g
+        if g >= 0.0 or d <= 0.0:
+            fn[k] = 0.0
+            ft[k] = 0.0
+            ut[k] = 0.0
+            continue
+        ncont += 1
+        nr_, nz_ = dr / d, dz / d
+        tr_, tz_ = nz_, -nr_
+        ms = mass[s]
+        mstar = ms * mb / (ms + mb)
+        kn = kappa * mstar / (dt0 * dt0)
+        fnk = -kn * g
+        ds = ((x[s, 0] - x_prev[s, 0]) - dcr) * tr_ + ((x[s, 1] - x_prev[s, 1]) - dcz) * tz_
+        ftk, dd = _coulomb(k, kn, fnk, mu, ds, ut, s, no_master, True, 0, 0.0, heat_node, heat_share)
+        dissipated += dd
+        fn[k] = fnk
+        ft[k] = ftk
+        fr = fnk * nr_ + ftk * tr_
+        fz = fnk * nz_ + ftk * tz_
+        f_contact[s, 0] += fr
+        f_contact[s, 1] += fz
+        f_contact[ball, 0] -= fr
+        f_contact[ball, 1] -= fz
+    return dissipated, ncont
 
 
 def tributary_areas(x: np.ndarray, surface: np.ndarray) -> np.ndarray:

@@ -19,6 +19,7 @@ __all__ = [
     "block_mesh",
     "graded_coordinates",
     "substrate_mesh",
+    "membrane_mesh",
     "cylinder_mesh",
     "element_areas",
     "mesh_quality",
@@ -298,6 +299,33 @@ def substrate_mesh(h: float, width: float = 500e-6, height: float = 500e-6,
     return Mesh(nodes, elements, top.astype(np.int64), fixed_r, fixed_z, h,
                 {"kind": "substrate", "width": width, "height": height, "n_r": nr - 1,
                  "n_z": len(z) - 1})
+
+
+def membrane_mesh(h: float, radius: float = 500e-6, thickness: float = 80e-6, fine_width: float = 25e-6,
+                  fine_depth: float = 2e-6, growth: float = 1.15, max_size: float = 8e-6) -> Mesh:
+    """The alpha-LIPIT launch membrane (paper Table 1: 80 µm thick, 1000 µm wide): a block r in
+    [0, radius], z in [0, thickness]; its front face z = 0 faces -z (the particle rests against it
+    from below and is launched along -z, towards a substrate below, as in ``particle_impact``), the
+    back face z = thickness is hit by the ball from above.  Graded: size ``h`` (the particle's) over
+    ``fine_width`` x ``fine_depth`` at the front face near the axis, geometric ``growth`` outside up
+    to about ``max_size``.
+
+    ``surface`` is the front face ordered by r (the master of the particle contact: a bottom face,
+    ``ContactSpec(normal_sign=-1)``); ``info["surfaces"]["back"]`` the back face (the slave of the
+    ball contact).  Only the axis is constrained (r)."""
+    h = _check_positive("membrane element size", h)
+    radius = _check_positive("membrane radius", radius)
+    thickness = _check_positive("membrane thickness", thickness)
+    rc = graded_coordinates(fine_width, radius, h, growth, max_size)
+    zc = graded_coordinates(fine_depth, thickness, h, growth, max_size)
+    nodes, elements = block_mesh(rc, zc)
+    nr = len(rc)
+    front = np.arange(nr)
+    back = (len(zc) - 1) * nr + np.arange(nr)
+    fixed_r = nodes[:, 0] == 0.0
+    return Mesh(nodes, elements, front.astype(np.int64), fixed_r, np.zeros(nodes.shape[0], bool), h,
+                {"kind": "membrane", "radius": radius, "thickness": thickness, "n_r": nr - 1, "n_z": len(zc) - 1,
+                 "surfaces": {"back": back.astype(np.int64)}})
 
 
 def cylinder_mesh(radius: float, length: float, n_r: int, n_z: int, z0: float = 0.0) -> Mesh:

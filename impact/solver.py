@@ -24,7 +24,7 @@ import scipy.sparse as sp
 from bcpmat.errors import BcpError, InputError
 
 from .contact import (ContactPair, cohesive_contact_kernel, contact_kernel, contact_radius,
-                      tributary_areas)
+                      sphere_contact_kernel, tributary_areas)
 from .element import (STATUS_INVERTED, compute_F, element_forces, element_forces_serial,
                       gather_forces, gather_forces_serial, hourglass_vectors, node_incidence,
                       reference_geometry)
@@ -36,6 +36,7 @@ from .mesh import Mesh
 
 __all__ = [
     "Body",
+    "RigidBall",
     "ContactSpec",
     "Simulation",
     "SimulationError",
@@ -73,6 +74,39 @@ class Body:
     temperature: float = 293.0
 
 
+class _RigidMaterial:
+    """The 'material' of a rigid body: no elements, no stress."""
+
+    fused = True
+    n_state = 0
+    rho = 1.0
+    cp = 1.0
+    name = "rigid"
+
+    def moduli(self):
+        return 1.0, 1.0
+
+    def init_state(self, n, temperature=293.0):
+        return np.zeros((n, 0))
+
+
+class RigidBall(Body):
+    """A rigid sphere moving along the axis (the alpha-LIPIT launch ball, paper section 5.1): one
+    node at its centre carrying its ``mass`` [kg], ``radius`` [m]; ``center_z`` [m] and
+    ``velocity_z`` [m/s] initial.  Contact: ``ContactSpec(slave, master=<its name>)``."""
+
+    def __init__(self, name, radius, mass, center_z, velocity_z=0.0):
+        if not (np.isfinite(radius) and radius > 0):
+            raise InputError(f"rigid ball {name!r}: radius must be positive, got {radius!r}")
+        if not (np.isfinite(mass) and mass > 0):
+            raise InputError(f"rigid ball {name!r}: mass must be positive, got {mass!r}")
+        mesh = Mesh(np.array([[0.0, float(center_z)]]), np.zeros((0, 4), np.int64), np.array([0], np.int64),
+                    np.array([True]), np.array([False]), float(radius), {"kind": "rigid ball"})
+        super().__init__(name, mesh, _RigidMaterial(), (0.0, float(velocity_z)), 293.0)
+        self.radius = float(radius)
+        self.point_mass = float(mass)
+
+
 @dataclass
 class ContactSpec:
     """Contact of the surface of ``slave`` (a body name) against the surface of ``master`` (a body
@@ -85,6 +119,8 @@ class ContactSpec:
     kappa: float = 0.5
     adhesion: object = None       #: impact.cohesive.AdhesionModel (cohesive zone) or None
     velocity: float = 0.0         #: impact velocity for an adhesion region rule "velocity"
+    slave_surface: str = "surface"  #: the slave body's ``mesh.surface`` or a named ``mesh.info["surfaces"]`` entry
+    normal_sign: float = 1.0      #: -1 when the master surface is a bottom face (outward normal -z)
 
 
 @dataclass
@@ -263,6 +299,9 @@ class Simulation:
         self.elem_mass = self.rho0 * self.V0
         self.mass = np.zeros(self.n_nodes)
         np.add.at(self.mass, self.conn, (0.25 * self.elem_mass)[:, None])
+        for blk in self.blocks:
+            if isinstance(blk.body, RigidBall):
+                self.mass[blk.n0] = blk.body.point_mass
         # node -> element heat distribution (equal shares of the elements around a node)
         rows = np.repeat(np.arange(self.n_elem), 4)
         cols = self.conn.ravel()
@@ -298,13 +337,30 @@ class Simulation:
         self.contact_specs = list(contacts)
         for spec in contacts:
             si = self.body_index(spec.slave)
-            slave = self.bodies[si].mesh.surface + self.blocks[si].n0
+            smesh = self.bodies[si].mesh
+            if spec.slave_surface == "surface":
+                surf = smesh.surface
+            else:
+                named = smesh.info.get("surfaces", {})
+                if spec.slave_surface not in named:
+                    raise InputError(f"contact: body {spec.slave!r} has no surface {spec.slave_surface!r}; "
+                                     f"it has: surface, {', '.join(named) or '(no named surfaces)'}")
+                surf = np.asarray(named[spec.slave_surface], np.int64)
+            slave = surf + self.blocks[si].n0
             master = None
+            ball = None
             if spec.master is not None:
                 mi = self.body_index(spec.master)
-                master = self.bodies[mi].mesh.surface + self.blocks[mi].n0
+                if isinstance(self.bodies[mi], RigidBall):
+                    ball = (self.blocks[mi].n0, self.bodies[mi].radius)
+                else:
+                    master = self.bodies[mi].mesh.surface + self.blocks[mi].n0
+            if ball is not None and spec.adhesion is not None:
+                raise InputError(f"contact {spec.slave!r}-{spec.master!r}: a rigid ball takes no adhesion model")
             pair = ContactPair(slave, master, z_wall=spec.z_wall, friction=spec.friction,
-                               kappa=spec.kappa, adhesion=spec.adhesion, velocity=spec.velocity)
+                               kappa=spec.kappa, adhesion=spec.adhesion, velocity=spec.velocity,
+                               normal_sign=float(spec.normal_sign))
+            pair.ball = ball
             if pair.cohesive:
                 # interface temperature of a slave node: mean of its body's elements around it
                 blk = self.blocks[si]
@@ -385,6 +441,11 @@ class Simulation:
                 self._raise_inverted(blk, bad, "det F <= 0")
             if first:
                 continue
+            sl0 = slice(blk.e0, blk.e1)
+            if np.array_equal(blk.F_new, blk.F_prev) and not self.sigma[sl0].any():
+                # a body at rest and stress-free (the launched particle while the membrane's wave is
+                # on its way): its update would return exactly its state; skip it
+                continue
             site = f"material{blk.index}"
             par = self._use_parallel(site)
             if hasattr(blk.material, "parallel"):
@@ -404,6 +465,14 @@ class Simulation:
                 raise SimulationError(
                     f"non-finite stress in element {blk.e0 + k} (body {blk.body.name!r}) at "
                     f"t = {self.t * 1e9:.4f} ns (step {self.step_count})")
+            tangent = getattr(blk.material, "tangent", None)
+            if tangent is not None:
+                # a material that stiffens (hyperelastic near locking) reports its tangent moduli:
+                # the stable step and the bulk viscosity follow them
+                Kt, Gt = tangent
+                self.lam_e[sl] = Kt - 2.0 * Gt / 3.0
+                self.mu_e[sl] = Gt
+                self.wave_speed[sl] = np.sqrt((Kt + 4.0 * Gt / 3.0) / self.rho0[sl])
             Fn = blk.F_new
             J = (Fn[:, 0] * Fn[:, 3] - Fn[:, 1] * Fn[:, 2]) * Fn[:, 4]
             self.plastic_work[sl] += res.dissipation * self.V0[sl] * J
@@ -445,13 +514,18 @@ class Simulation:
         for pair in self.contacts:
             master = pair.master if pair.master is not None else np.zeros(0, np.int64)
             dt0 = self.dt0 if not first else 1.0
-            if pair.cohesive:
+            if pair.ball is not None:
+                d, _ = sphere_contact_kernel(self.x, self.x_prev, self.mass, pair.slave, pair.ball[0],
+                                             pair.ball[1], pair.kappa, dt0, pair.friction, pair.ut,
+                                             pair.gap, pair.fn, pair.ft, self.f[3], self.heat_node,
+                                             pair.heat_share)
+            elif pair.cohesive:
                 d, _, lim, ncl = cohesive_contact_kernel(
                     self.x, self.x_prev, self.mass, pair.slave, master, pair.rigid, pair.z_wall,
                     pair.kappa, dt0, pair.friction, pair.ut, pair.gap, pair.fn, pair.ft, pair.seg,
                     pair.tpar, self.f[3], self.heat_node, pair.heat_share, 1e30, pair.extra_state,
                     pair.adhesion_params, pair.temperature_map @ self.theta,
-                    tributary_areas(self.x, pair.slave), dt, self.t)
+                    tributary_areas(self.x, pair.slave), dt, self.t, pair.normal_sign)
                 dt_coh = min(dt_coh, lim)
                 if ncl and "gc_clamped_first_at_s" not in self.events:
                     self.events["gc_clamped_first_at_s"] = self.t
@@ -459,8 +533,9 @@ class Simulation:
                 d, _ = contact_kernel(self.x, self.x_prev, self.mass, pair.slave, master,
                                       pair.rigid, pair.z_wall, pair.kappa, dt0, pair.friction,
                                       pair.ut, pair.gap, pair.fn, pair.ft, pair.seg, pair.tpar,
-                                      self.f[3], self.heat_node, pair.heat_share, 1e30)
+                                      self.f[3], self.heat_node, pair.heat_share, 1e30, pair.normal_sign)
             self.friction_work += d
+            pair.friction_acc[0] += d
         self.timers[1] += _time.perf_counter() - tm0
         if self.friction_work > 0 and np.any(self.heat_node):
             dq = self._heat_map @ self.heat_node
@@ -573,6 +648,8 @@ class Simulation:
             self._hist(f"{name}_zcm_m", zc)
             self._hist(f"{name}_KE_J", self.ke_body[blk.index])
             sl = slice(blk.e0, blk.e1)
+            if blk.e1 == blk.e0:         # a rigid body: its motion only
+                continue
             if not blk.fused:
                 self._hist(f"{name}_max_eps_p", self.eps_p[sl].max())
                 self._hist(f"{name}_plastic_J", self.plastic_work[sl].sum())
@@ -609,6 +686,9 @@ class Simulation:
         self._check_energy(en)
 
     def _normal_z(self, pair):
+        if pair.ball is not None:   # the sphere's outward normal at each slave
+            d = self.x[pair.slave] - self.x[pair.ball[0]]
+            return d[:, 1] / np.maximum(np.linalg.norm(d, axis=1), 1e-300)
         if pair.rigid:
             return np.ones(pair.slave.size)
         # z-component of the master normal per slave (nearly 1 on a flat substrate)
