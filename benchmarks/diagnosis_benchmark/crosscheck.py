@@ -4,8 +4,10 @@ The only place where the benchmark imports ``bcpmat``'s simulation code: once, t
 independent implementations of eqs. 4-11 agree (they share no code).  Cases: the Table 2 preset in
 compression and tension, isothermal and adiabatic, at three temperatures, 1e-3 to 5e3 1/s, and one
 Hopkinson history with a loading ramp (``drivers.strain_history`` on the sampled history).  For each
-case: the largest relative stress difference over the output points (strain 0.005 to the end), the
-largest temperature difference, with the drivers' default accuracy and with fixed increments.
+case: the largest stress difference over the output points (strain 0.005 to the end) relative to the
+local stress and relative to the curve's peak (the drivers' error control is stated in the latter:
+1e-3, docs/drivers.md), the largest temperature difference, with the drivers' default accuracy and
+with fixed increments.
 
     python benchmarks/diagnosis_benchmark/crosscheck.py   # writes benchmarks/results/diagnostics_v2/crosscheck.json
 """
@@ -61,6 +63,7 @@ def run(fixed_steps=(400, 2000, 8000)):
                 p = np.interp(x, df["true_strain_mag"], df["true_stress_MPa_mag"]) * 1e6
                 th = np.interp(x, df["true_strain_mag"], df["temperature_K"])
             row[key] = {"max_rel_stress_diff": float(np.max(np.abs(p - s_ref) / s_ref)),
+                        "max_diff_over_peak": float(np.max(np.abs(p - s_ref)) / s_ref.max()),
                         "max_temperature_diff_K": float(np.max(np.abs(th - th_ref)))}
 
         if ramp > 0:
@@ -74,8 +77,9 @@ def run(fixed_steps=(400, 2000, 8000)):
                 compare(drivers.uniaxial_stress(mat, rate, emax, mode, n, T, thermal), f"n_steps_{n}")
         rows.append(row)
         print(f"{mode:11s} {rate:8.0e} 1/s {T:5.0f} K {thermal:10s} ramp {ramp:g}: default "
-              f"{100 * row['default']['max_rel_stress_diff']:.4f} %, {row['default']['max_temperature_diff_K']:.4f} K"
-              f" (reference {t_ref_s:.2f} s)", flush=True)
+              f"{100 * row['default']['max_rel_stress_diff']:.4f} % of the local stress, "
+              f"{100 * row['default']['max_diff_over_peak']:.4f} % of the peak, "
+              f"{row['default']['max_temperature_diff_K']:.4f} K (reference {t_ref_s:.2f} s)", flush=True)
     return rows
 
 
@@ -86,10 +90,12 @@ def main():
                    "Table 2 preset; largest relative stress difference over 60 points from strain 0.005",
            "commit": commit, "machine": platform.processor() or platform.machine(), "date": time.strftime("%Y-%m-%d %H:%M"),
            "cases": rows,
-           "max_rel_stress_diff_default": max(r["default"]["max_rel_stress_diff"] for r in rows)}
+           "max_rel_stress_diff_default": max(r["default"]["max_rel_stress_diff"] for r in rows),
+           "max_diff_over_peak_default": max(r["default"]["max_diff_over_peak"] for r in rows)}
     OUT.parent.mkdir(parents=True, exist_ok=True)
     OUT.write_text(json.dumps(out, indent=2) + "\n")
-    print(f"largest difference with the drivers' default accuracy: {100 * out['max_rel_stress_diff_default']:.4f} %; wrote {OUT}")
+    print(f"largest difference with the drivers' default accuracy: {100 * out['max_rel_stress_diff_default']:.4f} % "
+          f"of the local stress, {100 * out['max_diff_over_peak_default']:.4f} % of the peak; wrote {OUT}")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,84 @@
+"""The diagnosis benchmark's reference simulator (benchmarks/diagnosis_benchmark/refsim.py: numpy/scipy
+only, its own principal-stretch derivation of eqs. 4-11) against bcpmat's drivers, once: the two
+independent implementations agree when bcpmat is run with fine fixed increments, and the drivers'
+default (error-controlled) accuracy is what benchmarks/results/diagnostics_v2/crosscheck.json records.
+
+Measured (crosscheck.py, largest stress difference over 60 points from strain 0.005, relative to the
+curve's peak): 8000 fixed increments 7.4e-5 (1e-1 1/s, 253 K), 9.1e-5 (tension 1e-1 1/s), 1.3e-4
+(5e3 1/s adiabatic, also 0.005 K); the drivers' default 2.7e-3, 7.1e-4, 1.3e-4.  Also: the reference's
+inverse Langevin and its hidden effects behave as written.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import bcpmat
+from bcpmat import drivers
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "benchmarks" / "diagnosis_benchmark"))
+import refsim  # noqa: E402
+
+CASES = {  # (mode, rate, T, adiabatic, strain): (fixed 8000 tol, default tol) relative to the peak
+    ("compression", 1e-1, 253.0, False, 0.8): (2e-4, 5e-3),
+    ("tension", 1e-1, 293.0, False, 0.35): (2e-4, 1.5e-3),
+    ("compression", 5e3, 293.0, True, 0.5): (3e-4, 3e-4),
+}
+
+
+@pytest.fixture(scope="module")
+def mat():
+    return bcpmat.Material(bcpmat.presets.table2())
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_reference_agrees_with_bcpmat(mat, case):
+    mode, rate, T, adi, emax = case
+    tol_fixed, tol_default = CASES[case]
+    x = np.linspace(0.005, emax, 60)
+    s_ref, th_ref, _ = refsim.simulate(refsim.RefMaterial({}), mode, rate, x, T, adi)
+    thermal = "adiabatic" if adi else "isothermal"
+    for kw, tol in (({"n_steps": 8000}, tol_fixed), ({}, tol_default)):
+        df = drivers.uniaxial_stress(mat, rate, emax, mode, temperature=T, thermal=thermal, **kw)
+        p = np.interp(x, df["true_strain_mag"], df["true_stress_MPa_mag"]) * 1e6
+        diff = np.max(np.abs(p - s_ref)) / s_ref.max()
+        assert diff < tol, (kw, diff)
+        th = np.interp(x, df["true_strain_mag"], df["temperature_K"])
+        assert np.max(np.abs(th - th_ref)) < 0.02
+
+
+def test_inverse_langevin_inverts():
+    # small argument: L(x) = x/3 - x^3/45 (direct evaluation of coth x - 1/x cancels there)
+    assert refsim.inverse_langevin(1e-6) == pytest.approx(3e-6, rel=1e-12)
+    for y in (0.01, 0.3, 0.9, 0.999999):
+        x = refsim.inverse_langevin(y)
+        assert 1 / math.tanh(x) - 1 / x == pytest.approx(y, rel=1e-12)
+        assert refsim.inverse_langevin(-y) == -x
+    with pytest.raises(ValueError):
+        refsim.inverse_langevin(1.0)
+
+
+def test_hidden_effects_act_where_they_should():
+    """Each effect changes what its physics says and nothing else (0.6 strain, Table 2)."""
+    x = np.linspace(0.005, 0.5, 20)
+    base = refsim.RefMaterial({})
+
+    def run(m, mode="compression", rate=1e-3, T=293.0, adi=False):
+        return refsim.simulate(m, mode, rate, x, T, adi)[0]
+
+    # additive pressure term: compression up, tension down, by about alpha * p / tau
+    m = refsim.RefMaterial({}, {"pressure_additive": {"alpha_add": 0.2}})
+    assert run(m)[-1] > 1.03 * run(base)[-1] and run(m, "tension")[-1] < 0.97 * run(base, "tension")[-1]
+    # an Eyring beta process acts at Hopkinson rates only
+    m = refsim.RefMaterial({}, {"eyring_beta": {"s_b": 3e6, "log10_gdot_b": 2.0}})
+    assert run(m)[-1] == pytest.approx(run(base)[-1], rel=2e-3)
+    assert run(m, rate=3e3, adi=True)[-1] > 1.1 * run(base, rate=3e3, adi=True)[-1]
+    # network damage lowers the large-strain stress only
+    m = refsim.RefMaterial({}, {"mullins_damage": {"D_m": 0.5, "lam_d": 0.2}})
+    a, b = run(m), run(base)
+    assert a[1] == pytest.approx(b[1], rel=1e-3) and a[-1] < 0.95 * b[-1]
