@@ -12,7 +12,8 @@ yield) 4.4-4.6 s for 151 evaluations of the set (29.8 ms each; 3.1 s at load 0.6
 error control (rows at the curves' points, ~600 kernel calls per curve, within 1.3e-4 of the
 converged curves) 4.9-5.0 s for 175 evaluations (28.2 ms each): 1.1x the wall time for 16 % more
 evaluations (the optimiser's path changes with the model), 0.95x per evaluation.  Set NMAD 0.802 %
--> 0.795 % (1 % noise).
+-> 0.795 % (1 % noise).  Another 6 interleaved pairs at load 2-4.5: best 1.5 s before, 1.6 s after;
+pairs 1.5/1.6, 3.1/3.4, 3.1/3.5 s (1.07-1.13x).
 
 Run: python benchmarks/bench_fits.py
 """
