@@ -316,7 +316,9 @@ def uniaxial_stress(material: Material, rate: float, strain: float, mode: str = 
     ``mode``: ``compression`` or ``tension``; ``thermal``: ``adiabatic``, ``isothermal`` or ``auto``
     (see :mod:`bcpmat.thermal`).  Output rows: ``n_steps`` equal strain increments, plus rows at the
     strain magnitudes ``at`` if given (e.g. a measured curve's points).  Accuracy: ``rtol`` (default
-    :data:`DEFAULT_RTOL`; see :func:`uniaxial` for the other keywords), independent of ``n_steps``.
+    :data:`DEFAULT_RTOL`; see :func:`uniaxial` for the other keywords), independent of ``n_steps``,
+    at the rows: interpolating between rows adds its own error (~3e-3 of the peak at the yield kink
+    with 1000 rows), so put rows where values are needed (``at``; rows cost almost nothing).
     """
     t, eps = constant_rate_path(rate, strain, n_steps, mode, at)
     adi = _adiabatic(thermal, strain, rate)
