@@ -65,6 +65,7 @@ class ContactPair:
     kappa: float = 0.5
     heat_share: float = 0.5
     normal_sign: float = 1.0
+    nearest: bool = False         #: search the nearest master segment (a master that folds back)
     # per-slave state (updated in place by the kernel)
     ut: np.ndarray = field(default=None, repr=False)      # elastic tangential spring (m)
     gap: np.ndarray = field(default=None, repr=False)     # normal gap (m)
@@ -116,34 +117,41 @@ class ContactPair:
 
 
 @njit(cache=True, inline="always")
-def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign):
+def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign, nearest=False):
     """Where slave ``k`` is relative to its master: (found, gap g [m, < 0 penetration], normal
     (nr, nz), tangent (tr, tz), reduced mass m* [kg], tangential relative displacement increment
     ds [m], master segment j, position t on it).  The master's outward normal is its r-ordered
     tangent turned by +90 degrees times ``nsign`` (+1 for a top face like the substrate's, -1 for
-    a bottom face like the launch membrane's front face)."""
+    a bottom face like the launch membrane's front face).  The segment is found by bisection in r
+    (a master monotone in r: the substrate's top face) or, with ``nearest``, as the nearest segment
+    of the whole master (a surface that folds back: the membrane wrapping around the particle)."""
     s = slave[k]
     pr = x[s, 0]
     pz = x[s, 1]
     if rigid:
         return True, pz - z_wall, 0.0, 1.0, 1.0, 0.0, mass[s], pr - x_prev[s, 0], 0, 0.0
     nm = master.shape[0]
-    # binary search of the master segment under the slave (master ordered by r)
-    lo = 0
-    hi = nm - 1
-    if pr < x[master[0], 0] or pr > x[master[nm - 1], 0]:
-        return False, 1e30, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1, 0.0
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if x[master[mid], 0] <= pr:
-            lo = mid
-        else:
-            hi = mid
-    # best of the segment and its neighbours by distance
+    if nearest:
+        j0, j1 = 0, nm - 1
+        lo = 0
+    else:
+        # binary search of the master segment under the slave (master ordered by r)
+        lo = 0
+        hi = nm - 1
+        if pr < x[master[0], 0] or pr > x[master[nm - 1], 0]:
+            return False, 1e30, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1, 0.0
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if x[master[mid], 0] <= pr:
+                lo = mid
+            else:
+                hi = mid
+        j0, j1 = max(0, lo - 1), min(nm - 1, lo + 2)
+    # best of the candidate segments by distance
     best = 1e300
     j = lo
     t = 0.0
-    for jj in range(max(0, lo - 1), min(nm - 1, lo + 2)):
+    for jj in range(j0, j1):
         a = master[jj]
         b = master[jj + 1]
         er = x[b, 0] - x[a, 0]
@@ -212,7 +220,7 @@ def _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_sha
 
 @njit(cache=True)
 def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu, ut, gap, fn,
-                   ft, seg, tpar, f_contact, heat_node, heat_share, search_depth, nsign=1.0):
+                   ft, seg, tpar, f_contact, heat_node, heat_share, search_depth, nsign=1.0, nearest=False):
     """Penalty contact forces of one pair at the current configuration.
 
     Accumulates the nodal contact forces (N) into ``f_contact`` and the frictional heat (J) of
@@ -229,7 +237,7 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
     for k in range(ns):
         s = slave[k]
         found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
-                                                                rigid, z_wall, nsign)
+                                                                rigid, z_wall, nsign, nearest)
         if not found:
             gap[k] = 1e30
             fn[k] = 0.0
@@ -259,7 +267,7 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
 @njit(cache=True)
 def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu, ut, gap,
                             fn, ft, seg, tpar, f_contact, heat_node, heat_share, search_depth,
-                            cz, czp, T_s, area, dt, t_now, nsign=1.0):
+                            cz, czp, T_s, area, dt, t_now, nsign=1.0, nearest=False):
     """:func:`contact_kernel` with the cohesive zone of ``impact.cohesive`` on every slave node.
 
     ``cz`` is the per-slave cohesive state (``impact.cohesive.CZ_STATE_NAMES``), ``czp`` the law's
@@ -292,7 +300,7 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
     for k in range(ns):
         s = slave[k]
         found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
-                                                                rigid, z_wall, nsign)
+                                                                rigid, z_wall, nsign, nearest)
         if not found:
             gap[k] = 1e30
             fn[k] = 0.0

@@ -121,6 +121,7 @@ class ContactSpec:
     velocity: float = 0.0         #: impact velocity for an adhesion region rule "velocity"
     slave_surface: str = "surface"  #: the slave body's ``mesh.surface`` or a named ``mesh.info["surfaces"]`` entry
     normal_sign: float = 1.0      #: -1 when the master surface is a bottom face (outward normal -z)
+    nearest: bool = False         #: search the nearest master segment (the master may fold back)
 
 
 @dataclass
@@ -359,7 +360,7 @@ class Simulation:
                 raise InputError(f"contact {spec.slave!r}-{spec.master!r}: a rigid ball takes no adhesion model")
             pair = ContactPair(slave, master, z_wall=spec.z_wall, friction=spec.friction,
                                kappa=spec.kappa, adhesion=spec.adhesion, velocity=spec.velocity,
-                               normal_sign=float(spec.normal_sign))
+                               normal_sign=float(spec.normal_sign), nearest=bool(spec.nearest))
             pair.ball = ball
             if pair.cohesive:
                 # interface temperature of a slave node: mean of its body's elements around it
@@ -426,6 +427,49 @@ class Simulation:
         self.ke_body[:] = [0.5 * np.sum(self.mass[b.n0:b.n1, None] * self.v_half[b.n0:b.n1] ** 2)
                            for b in self.blocks]
         self.E0 = float(self.ke_body.sum())
+        self._record_history(force=True)
+
+    def set_body_state(self, name, *, x, v, state, theta, sigma, eps_p, plastic_work):
+        """Put a body's complete state into this (fresh) model: node positions and velocities and,
+        per element, the material state, temperature, Cauchy stress, eps_p and plastic work (the
+        reference mesh must be the same).  Used to hand a launched particle to its impact.  The
+        forces, the half-step velocities and the energy reference E_0 (the kinetic energy) are
+        recomputed; the history starts again."""
+        blk = self.blocks[self.body_index(name)]
+        nn, ne = blk.n1 - blk.n0, blk.e1 - blk.e0
+        arrays = {"x": (x, (nn, 2)), "v": (v, (nn, 2)), "theta": (theta, (ne,)), "sigma": (sigma, (ne, 4)),
+                  "eps_p": (eps_p, (ne,)), "plastic_work": (plastic_work, (ne,)),
+                  "state": (state, (ne, blk.state.shape[1]))}
+        for key, (a, shape) in arrays.items():
+            if np.shape(a) != shape:
+                raise InputError(f"set_body_state({name!r}): {key} has shape {np.shape(a)}, the body needs {shape}")
+            if not np.all(np.isfinite(a)):
+                raise InputError(f"set_body_state({name!r}): {key} holds NaN/inf")
+        ns, es = slice(blk.n0, blk.n1), slice(blk.e0, blk.e1)
+        self.x[ns] = x
+        self.x_prev[ns] = x
+        self.v_full[ns] = v
+        self.v_half[ns] = v
+        self.v_half[self.fixed] = 0.0
+        self.v_full[self.fixed] = 0.0
+        blk.state = np.array(state, dtype=float)
+        self.theta[es] = theta
+        self.sigma[es] = sigma
+        self.eps_p[es] = eps_p
+        self.plastic_work[es] = plastic_work
+        self.f[:] = 0.0
+        self._compute_forces(dt=1.0, first=True)
+        for b in self.blocks:
+            b.F_prev = b.F_new.copy()
+        self.dt = self.dt_safety * float(self.dt_elem.min())
+        self.f_old[:] = self.f
+        a = self.f.sum(axis=0) / self.mass[:, None]
+        a[self.fixed] = 0.0
+        self.v_half += 0.5 * self.dt * a
+        self.ke_body[:] = [0.5 * np.sum(self.mass[b.n0:b.n1, None] * self.v_full[b.n0:b.n1] ** 2) for b in self.blocks]
+        self.E0 = float(self.ke_body.sum())
+        self.work[:] = 0.0
+        self.history = {}
         self._record_history(force=True)
 
     # ------------------------------------------------------------------ kernels per step
@@ -525,7 +569,7 @@ class Simulation:
                     pair.kappa, dt0, pair.friction, pair.ut, pair.gap, pair.fn, pair.ft, pair.seg,
                     pair.tpar, self.f[3], self.heat_node, pair.heat_share, 1e30, pair.extra_state,
                     pair.adhesion_params, pair.temperature_map @ self.theta,
-                    tributary_areas(self.x, pair.slave), dt, self.t, pair.normal_sign)
+                    tributary_areas(self.x, pair.slave), dt, self.t, pair.normal_sign, pair.nearest)
                 dt_coh = min(dt_coh, lim)
                 if ncl and "gc_clamped_first_at_s" not in self.events:
                     self.events["gc_clamped_first_at_s"] = self.t
@@ -533,7 +577,8 @@ class Simulation:
                 d, _ = contact_kernel(self.x, self.x_prev, self.mass, pair.slave, master,
                                       pair.rigid, pair.z_wall, pair.kappa, dt0, pair.friction,
                                       pair.ut, pair.gap, pair.fn, pair.ft, pair.seg, pair.tpar,
-                                      self.f[3], self.heat_node, pair.heat_share, 1e30, pair.normal_sign)
+                                      self.f[3], self.heat_node, pair.heat_share, 1e30, pair.normal_sign,
+                                      pair.nearest)
             self.friction_work += d
             pair.friction_acc[0] += d
         self.timers[1] += _time.perf_counter() - tm0

@@ -1,0 +1,296 @@
+"""The alpha-LIPIT launch (paper sections 3.1, 4, 5.1, Table 1, Figs. 4b, 10-15): a PDMS membrane
+pushed by a rigid ball accelerates the particle resting on it, and deforms it before it flies.
+
+Set-up (axisymmetric, the same solver and kernels as the impact): the membrane (Table 1: 80 µm
+thick, 1000 µm wide, Arruda-Boyce mu 2.5 MPa, kappa 100 MPa, lambda_L 1.28, rho 970 kg/m^3) lies in
+z in [0, 80 µm] with its front face z = 0 towards -z; the particle rests against the front face from
+below; the rigid ball (R = 100 µm; the paper replaces the gold ablation by it) hits the back face
+from above with velocity V_b.  The compressive wave crosses the membrane, the front face bulges,
+wraps around the particle and throws it along -z (towards a substrate below, the orientation of
+``impact.models.particle_impact``).  Particle-membrane contact: Coulomb friction with frictional
+heating (eq. 20, shared equally); ball-membrane contact: frictionless (the paper says nothing of it).
+
+Timelines (paper Fig. 10): ``t_ex`` from the ball's first contact, ``t_ac`` from the particle's
+first contact force (the wave has reached the front face and pushes it), separation = the last
+particle-membrane contact.  The launch ends when the particle has left the membrane for
+``separated_for_s`` and its centre-of-mass velocity has settled (``LaunchMonitor``); the membrane
+is then dropped and the particle's state handed to the impact (``impact_after_launch``).
+
+``find_ball_velocity`` finds the V_b that gives a wanted terminal velocity by root finding (each
+evaluation a launch).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bcpmat.errors import BcpError, InputError
+
+from .defaults import DEFAULT_FRICTION
+from .element import compute_F
+from .hyperelastic import pdms_table1
+from .mesh import membrane_mesh, sphere_mesh
+from .models import _check_velocity, _spec, make_material
+from .solver import Body, ContactSpec, HourglassControl, RigidBall, Simulation
+
+__all__ = ["LaunchError", "LaunchMonitor", "launch_model", "run_launch", "launch_summary", "find_ball_velocity",
+           "impact_after_launch", "BALL_DENSITY"]
+
+#: density of the rigid ball [kg/m^3]: the paper does not give its mass; steel's (an assumption:
+#: the ball outweighs the membrane region it pushes by orders of magnitude, so V_b barely changes)
+BALL_DENSITY = 7800.0
+
+
+class LaunchError(BcpError, RuntimeError):
+    """A launch cannot give what was asked (the message names what and where)."""
+
+
+def launch_model(ball_velocity, *, diameter=16.4e-6, divisions=60, material="table2", membrane=None,
+                 membrane_radius=500e-6, membrane_thickness=80e-6, ball_radius=100e-6, ball_density=BALL_DENSITY,
+                 friction=DEFAULT_FRICTION, ball_friction=0.0, temperature=293.0, fine_width_factor=1.5,
+                 membrane_growth=1.15, hourglass=None, kappa=0.5, dt_safety=0.9, history_every=10,
+                 gap_factor=0.01) -> Simulation:
+    """The launch model at ball velocity ``ball_velocity`` [m/s] (see the module docstring).
+
+    ``membrane``: an :class:`impact.hyperelastic.ArrudaBoyce` (default Table 1 PDMS, Abaqus form).
+    The particle mesh is the impact's (``divisions`` across D_p), the membrane is graded from the
+    particle's element size at its front face near the axis."""
+    vb = _check_velocity(ball_velocity)
+    D = float(diameter)
+    if not (math.isfinite(D) and D > 0):
+        raise InputError(f"particle diameter must be positive, got {diameter!r}")
+    for name, v in (("membrane radius", membrane_radius), ("membrane thickness", membrane_thickness),
+                    ("ball radius", ball_radius), ("ball density", ball_density)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise InputError(f"{name} must be a positive number, got {v!r}")
+    if D >= membrane_radius:
+        raise InputError(f"the particle (D_p = {D * 1e6:.4g} µm) is larger than the membrane (radius "
+                         f"{membrane_radius * 1e6:.4g} µm): a launch needs a membrane much wider than the particle")
+    if D >= membrane_thickness:
+        raise InputError(f"the particle (D_p = {D * 1e6:.4g} µm) is thicker than the membrane "
+                         f"({membrane_thickness * 1e6:.4g} µm)")
+    if isinstance(hourglass, (list, tuple)):
+        hourglass = HourglassControl(*hourglass)
+    h = D / divisions
+    mat = make_material(material)
+    mem = membrane if membrane is not None else pdms_table1()
+    particle = sphere_mesh(D, divisions, center_z=-(0.5 * D + gap_factor * h))
+    pad = membrane_mesh(h, radius=membrane_radius, thickness=membrane_thickness,
+                        fine_width=fine_width_factor * D, fine_depth=0.25 * D, growth=membrane_growth)
+    mass = ball_density * 4.0 / 3.0 * math.pi * ball_radius ** 3
+    ball = RigidBall("ball", ball_radius, mass, membrane_thickness + ball_radius + gap_factor * h, -vb)
+    bodies = [Body("particle", particle, mat, temperature=temperature),
+              Body("membrane", pad, mem, temperature=temperature), ball]
+    contacts = [ContactSpec("particle", "membrane", friction=friction, kappa=kappa, normal_sign=-1.0, nearest=True),
+                ContactSpec("membrane", "ball", friction=ball_friction, kappa=kappa, slave_surface="back")]
+    config = {"model": "launch", "ball_velocity": vb, "diameter": D, "divisions": divisions,
+              "material": _spec(material), "membrane": {"mu": mem.mu, "kappa": mem.kappa, "lambda_L": mem.lambda_L,
+                                                        "rho": mem.rho, "form": mem.form},
+              "membrane_radius": membrane_radius, "membrane_thickness": membrane_thickness,
+              "ball_radius": ball_radius, "ball_density": ball_density, "ball_mass_kg": mass, "friction": friction,
+              "ball_friction": ball_friction, "temperature": temperature, "fine_width_factor": fine_width_factor,
+              "membrane_growth": membrane_growth, "kappa": kappa, "dt_safety": dt_safety,
+              "history_every": history_every, "gap_factor": gap_factor}
+    return Simulation(bodies, contacts, hourglass=hourglass or HourglassControl(), dt_safety=dt_safety,
+                      history_every=history_every, config=config)
+
+
+@dataclass
+class LaunchMonitor:
+    """Stop a launch once the particle has left the membrane for ``separated_for_s`` (30 ns) and its
+    centre-of-mass velocity changed by less than ``settle_fraction`` (0.5 %) over that time, having
+    reached at least ``min_fraction`` of the ball velocity (a contact that flickers while the wave
+    front arrives is not a launch), with the membrane's front face on the axis falling behind it
+    (moving slower than the particle, so it cannot catch up)."""
+
+    separated_for_s: float = 30e-9
+    settle_fraction: float = 0.005
+    min_fraction: float = 0.05
+    t_ball: float | None = None            #: first ball contact (t_ex = 0)
+    t_accel: float | None = None           #: first particle contact force (t_ac = 0)
+    t_separation: float | None = None      #: last particle contact
+    settled_at_s: float | None = None
+    _since: float | None = field(default=None, repr=False)
+    _v_since: float | None = field(default=None, repr=False)
+
+    def __call__(self, sim) -> bool:
+        h = sim.history
+        t = h["time_s"][-1]
+        if self.t_ball is None and h["contact1_normal_force_N"][-1] > 0:
+            self.t_ball = t
+        fp = h["contact0_normal_force_N"][-1]
+        vz = h["particle_vcm_z_m_per_s"][-1]
+        if fp > 0:
+            if self.t_accel is None:
+                self.t_accel = t
+            self.t_separation = t
+            self._since = None
+            return False
+        vb = abs(h["ball_vcm_z_m_per_s"][0])
+        # the membrane's front face on the axis must fall behind the particle (no catching up)
+        vf = sim.v_full[sim.contacts[0].master[0], 1]
+        if self.t_accel is None or vz >= 0 or -vz < self.min_fraction * vb or vf < vz:
+            self._since = None
+            return False
+        if self._since is None:
+            self._since, self._v_since = t, vz
+            return False
+        if t - self._since >= self.separated_for_s:
+            if abs(vz - self._v_since) <= self.settle_fraction * abs(vz):
+                self.settled_at_s = t
+                return True
+            self._since, self._v_since = t, vz
+        return False
+
+
+def run_launch(sim, max_time_ns=600.0, monitor=None, progress=False, snapshot_times=(), checkpoint_path=None):
+    """Run the launch until the particle flies (``LaunchMonitor``) or ``max_time_ns``; returns the monitor."""
+    monitor = monitor or LaunchMonitor()
+    sim.run(max_time_ns * 1e-9, progress=progress, snapshot_times=snapshot_times, stop_when=monitor,
+            checkpoint_path=checkpoint_path)
+    sim.launch_monitor = monitor
+    return monitor
+
+
+def _particle_shape(sim, body="particle"):
+    blk = sim.blocks[sim.body_index(body)]
+    xs = sim.x[blk.n0:blk.n1]
+    W = 2.0 * xs[:, 0].max()
+    H = xs[:, 1].max() - xs[:, 1].min()
+    return W, H
+
+
+def launch_summary(sim, monitor=None) -> dict:
+    """Outcome of a launch: terminal velocity, ball velocity, R_D (eq. 21) at the end, the timelines,
+    acceleration and velocity histories (Fig. 15a/c), max eps_p and temperature, plastic and
+    frictional dissipation at separation."""
+    monitor = monitor or getattr(sim, "launch_monitor", None)
+    h = sim.history_arrays()
+    t = h["time_s"]
+    vz = h["particle_vcm_z_m_per_s"]
+    blk = sim.blocks[sim.body_index("particle")]
+    sl = slice(blk.e0, blk.e1)
+    W, H = _particle_shape(sim)
+    acc = np.gradient(-vz, t) if t.size > 2 else np.zeros_like(t)
+    t_sep = monitor.t_separation if monitor else None
+    i_sep = int(np.searchsorted(t, t_sep)) if t_sep is not None else len(t) - 1
+    i_sep = min(i_sep, len(t) - 1)
+    pair = sim.contacts[0]
+    out = {"ball_velocity_m_per_s": float(sim.config["ball_velocity"]),
+           "terminal_velocity_m_per_s": float(-vz[-1]),
+           "separated": bool(monitor is not None and monitor.settled_at_s is not None),
+           "deformation_ratio": 1.0 - H / W, "particle_height_m": H, "particle_width_m": W,
+           "t_ball_contact_s": None if monitor is None else monitor.t_ball,
+           "t_acceleration_start_s": None if monitor is None else monitor.t_accel,
+           "t_separation_s": t_sep,
+           "launch_duration_s": (t_sep - monitor.t_accel) if monitor and t_sep and monitor.t_accel else None,
+           "wave_transit_s": (monitor.t_accel - monitor.t_ball) if monitor and monitor.t_accel and monitor.t_ball else None,
+           "max_eps_p": float(np.max(h["particle_max_eps_p"])), "max_temperature_K": float(np.max(h["particle_max_T_K"])),
+           "max_temperature_rise_K": float(np.max(h["particle_max_T_K"]) - blk.body.temperature),
+           "plastic_dissipation_at_separation_J": float(h["particle_plastic_J"][i_sep]),
+           "plastic_dissipation_J": float(sim.plastic_work[sl].sum()),
+           "frictional_dissipation_J": float(pair.friction_acc[0]),
+           "peak_acceleration_m_per_s2": float(acc.max()), "peak_acceleration_g": float(acc.max() / 9.8),
+           "end_time_s": float(t[-1]), "steps": int(sim.step_count),
+           "max_abs_energy_balance_error": float(np.max(np.abs(h["energy_balance_error"]))),
+           "energy": sim.energy().as_dict(), "wall_time_s": float(getattr(sim, "wall_time_s", 0.0)),
+           "timing_s": sim.timing(), "events": dict(sim.events),
+           "history": {"time_s": t.tolist(), "velocity_m_per_s": (-vz).tolist(), "acceleration_m_per_s2": acc.tolist(),
+                       "plastic_J": h["particle_plastic_J"].tolist(), "kinetic_J": h["particle_KE_J"].tolist(),
+                       "max_eps_p": h["particle_max_eps_p"].tolist(), "max_T_K": h["particle_max_T_K"].tolist(),
+                       "ball_velocity_m_per_s": (-h["ball_vcm_z_m_per_s"]).tolist()},
+           "model": sim.config}
+    return out
+
+
+def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, max_time_ns=600.0, progress=None,
+                       **model):
+    """The ball velocity whose launch gives the terminal velocity ``target`` [m/s] within ``tol``
+    (relative): secant steps on v_terminal(V_b), safeguarded by a bracket that is widened from the
+    first guess V_b = target up to ``bracket`` x target.  Returns (V_b, summary, simulation).
+    Raises :class:`LaunchError` when the target cannot be reached within the bracket."""
+    v_t = _check_velocity(target)
+    say = progress or (lambda *a: None)
+    cache = {}
+
+    def launch(vb):
+        sim = launch_model(vb, **model)
+        mon = run_launch(sim, max_time_ns)
+        s = launch_summary(sim, mon)
+        if not s["separated"]:
+            raise LaunchError(f"ball velocity {vb:.4g} m/s: the particle had not left the membrane after "
+                              f"{max_time_ns:g} ns (raise max_time_ns)")
+        cache[vb] = (s, sim)
+        say(f"  ball {vb:8.3f} m/s -> particle {s['terminal_velocity_m_per_s']:8.3f} m/s "
+            f"(R_D {s['deformation_ratio']:.3f}, {s['wall_time_s']:.1f} s)")
+        return s["terminal_velocity_m_per_s"] - v_t
+
+    lo_lim, hi_lim = bracket[0] * v_t, bracket[1] * v_t
+    x0 = v_t
+    f0 = launch(x0)
+    # a second point from the first's ratio (v_terminal is nearly proportional to V_b)
+    vt0 = f0 + v_t
+    x1 = min(max(x0 * v_t / max(vt0, 1e-9), lo_lim), hi_lim)
+    if abs(f0) <= tol * v_t:
+        s, sim = cache[x0]
+        return x0, s, sim
+    f1 = launch(x1) if x1 != x0 else f0
+    pts = [(x0, f0), (x1, f1)]
+    while len(cache) < max_evals:
+        best = min(pts, key=lambda p: abs(p[1]))
+        if abs(best[1]) <= tol * v_t:
+            s, sim = cache[best[0]]
+            return best[0], s, sim
+        (xa, fa), (xb, fb) = pts[-2], pts[-1]
+        if fb == fa:
+            x = 0.5 * (xa + xb) if fa * fb < 0 else xb * (1.5 if fb < 0 else 0.67)
+        else:
+            x = xb - fb * (xb - xa) / (fb - fa)
+        neg = [p for p in pts if p[1] < 0]
+        pos = [p for p in pts if p[1] > 0]
+        if neg and pos:   # keep inside the bracket
+            lo = max(neg, key=lambda p: p[0])[0] if all(p[0] < q[0] for p in neg for q in pos) else None
+            a, b = sorted((max(neg, key=lambda p: p[1])[0], min(pos, key=lambda p: p[1])[0]))
+            if not (a < x < b):
+                x = 0.5 * (a + b)
+        if x <= lo_lim * 0.999 or x >= hi_lim * 1.001:
+            raise LaunchError(f"terminal velocity {v_t:g} m/s cannot be reached with a ball velocity in "
+                              f"[{lo_lim:.4g}, {hi_lim:.4g}] m/s (tried: " + ", ".join(
+                                  f"{p[0]:.4g} -> {p[1] + v_t:.4g}" for p in pts) + ")")
+        pts.append((x, launch(x)))
+    best = min(pts, key=lambda p: abs(p[1]))
+    raise LaunchError(f"terminal velocity {v_t:g} m/s not reached within {tol:.1%} after {max_evals} launches "
+                      f"(closest: ball {best[0]:.4g} m/s -> {best[1] + v_t:.4g} m/s)")
+
+
+def impact_after_launch(launch_sim, *, substrate=None, adhesion=None, friction=DEFAULT_FRICTION, gap_factor=0.01,
+                        substrate_size=(500e-6, 500e-6), **impact_kw) -> Simulation:
+    """The impact of the launched particle: its full state at the end of the launch (positions,
+    velocities, stresses, every kernel state variable incl. Fp, eps_p, temperature, plastic work) in a
+    :func:`impact.models.particle_impact` model on the substrate, translated rigidly along the axis so
+    that its lowest point is ``gap_factor`` elements above the substrate (the free flight, docs).  The
+    membrane is dropped."""
+    from .models import particle_impact  # noqa: PLC0415
+    cfg = launch_sim.config
+    blk = launch_sim.blocks[launch_sim.body_index("particle")]
+    h = blk.body.mesh.size
+    x = launch_sim.x[blk.n0:blk.n1].copy()
+    v = launch_sim.v_full[blk.n0:blk.n1].copy()
+    v_cm = float(np.sum(launch_sim.mass[blk.n0:blk.n1] * v[:, 1]) / launch_sim.mass[blk.n0:blk.n1].sum())
+    if v_cm >= 0:
+        raise LaunchError(f"the particle moves away from the substrate side (v_z = {v_cm:.4g} m/s): launch not finished")
+    sim = particle_impact(-v_cm, diameter=cfg["diameter"], divisions=cfg["divisions"], material=cfg["material"]
+                          if not isinstance(cfg["material"], dict) or cfg["material"].get("kind") != "object"
+                          else blk.material, substrate=substrate, friction=friction, substrate_size=substrate_size,
+                          temperature=blk.body.temperature, gap_factor=gap_factor, adhesion=adhesion, **impact_kw)
+    x[:, 1] += gap_factor * h - x[:, 1].min()
+    sl = slice(blk.e0, blk.e1)
+    sim.set_body_state("particle", x=x, v=v, state=blk.state, theta=launch_sim.theta[sl],
+                       sigma=launch_sim.sigma[sl], eps_p=launch_sim.eps_p[sl],
+                       plastic_work=launch_sim.plastic_work[sl])
+    sim.config = dict(sim.config, launch={k: cfg[k] for k in cfg if k != "model"})
+    sim.events["launch_plastic_work_J"] = float(launch_sim.plastic_work[sl].sum())
+    return sim
