@@ -16,6 +16,15 @@ Normal penalty (hard contact): ``k_n = kappa m* / dt0^2`` with ``m* = m_s m_m / 
 (``m* = m_s`` on a rigid wall) and dt0 the initial stable step; ``kappa`` <= 0.25 keeps the
 central-difference scheme stable: the spring alone has omega dt = sqrt(kappa); with the element
 frequencies at the dt_safety = 0.9 limit kappa <= 0.5 is safe (default 0.5).
+Normal damping (``damping`` = zeta, default 0): a dashpot of zeta times the critical damping of
+the slave's penalty oscillator, c = 2 zeta sqrt(k_n m*), on the normal approach rate, the normal
+force kept compressive.  The penalty is tuned to the stable step of the stiffest elements; a slave
+of a much softer body (the PDMS launch membrane against a rigid ball or a polymer particle) then
+bounces elastically on it, the node chattering at +-V about the contact velocity and feeding
+noise into the soft body.  zeta = 1 makes that node collision inelastic (the node moves with
+what it touches: a kinematic "hard" contact); its work is part of the contact energy, reported.
+Central differences stay stable with it: omega dt = sqrt(kappa) = 0.71 <= 2 (sqrt(1 + zeta^2) - zeta)
+= 0.83 for zeta = 1.
 Friction: stick spring ``k_t = k_n``, slip when ``|f_t| > mu f_n``; dissipation
 ``mu f_n |slip|``; eq. 20 with eta = 1: heat = dissipation, half to each body.
 """
@@ -66,6 +75,7 @@ class ContactPair:
     heat_share: float = 0.5
     normal_sign: float = 1.0
     nearest: bool = False         #: search the nearest master segment (a master that folds back)
+    damping: float = 0.0          #: normal contact damping, fraction of critical (module docstring)
     # per-slave state (updated in place by the kernel)
     ut: np.ndarray = field(default=None, repr=False)      # elastic tangential spring (m)
     gap: np.ndarray = field(default=None, repr=False)     # normal gap (m)
@@ -90,6 +100,10 @@ class ContactPair:
             raise InputError(f"friction coefficient must be >= 0, got {self.friction}")
         if not (0.0 < self.kappa <= 1.0):
             raise InputError(f"penalty scale kappa must be in (0, 1], got {self.kappa}")
+        if not (0.0 <= self.damping <= 1.0):
+            raise InputError(f"contact damping must be a fraction of critical in [0, 1], got {self.damping}")
+        if self.damping > 0 and self.adhesion is not None:
+            raise InputError("contact damping is not available on a pair with a cohesive zone")
         ns = self.slave.size
         for name in ("ut", "gap", "fn", "ft", "tpar"):
             if getattr(self, name) is None:
@@ -119,8 +133,8 @@ class ContactPair:
 @njit(cache=True, inline="always")
 def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign, nearest=False):
     """Where slave ``k`` is relative to its master: (found, gap g [m, < 0 penetration], normal
-    (nr, nz), tangent (tr, tz), reduced mass m* [kg], tangential relative displacement increment
-    ds [m], master segment j, position t on it).  The master's outward normal is its r-ordered
+    (nr, nz), tangent (tr, tz), reduced mass m* [kg], tangential and normal relative displacement
+    increments ds, dn [m], master segment j, position t on it).  The master's outward normal is its r-ordered
     tangent turned by +90 degrees times ``nsign`` (+1 for a top face like the substrate's, -1 for
     a bottom face like the launch membrane's front face).  The segment is found by bisection in r
     (a master monotone in r: the substrate's top face) or, with ``nearest``, as the nearest segment
@@ -129,7 +143,7 @@ def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign, nearest=Fal
     pr = x[s, 0]
     pz = x[s, 1]
     if rigid:
-        return True, pz - z_wall, 0.0, 1.0, 1.0, 0.0, mass[s], pr - x_prev[s, 0], 0, 0.0
+        return True, pz - z_wall, 0.0, 1.0, 1.0, 0.0, mass[s], pr - x_prev[s, 0], pz - x_prev[s, 1], 0, 0.0
     nm = master.shape[0]
     if nearest:
         j0, j1 = 0, nm - 1
@@ -139,7 +153,7 @@ def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign, nearest=Fal
         lo = 0
         hi = nm - 1
         if pr < x[master[0], 0] or pr > x[master[nm - 1], 0]:
-            return False, 1e30, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, -1, 0.0
+            return False, 1e30, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 0.0, -1, 0.0
         while hi - lo > 1:
             mid = (lo + hi) // 2
             if x[master[mid], 0] <= pr:
@@ -181,7 +195,8 @@ def _locate(k, x, x_prev, mass, slave, master, rigid, z_wall, nsign, nearest=Fal
     dr = (x[s, 0] - x_prev[s, 0]) - (1 - t) * (x[a, 0] - x_prev[a, 0]) - t * (x[b, 0] - x_prev[b, 0])
     dz = (x[s, 1] - x_prev[s, 1]) - (1 - t) * (x[a, 1] - x_prev[a, 1]) - t * (x[b, 1] - x_prev[b, 1])
     ds = dr * tr_ + dz * tz_
-    return True, g, nr_, nz_, tr_, tz_, mstar, ds, j, t
+    dn = dr * nr_ + dz * nz_
+    return True, g, nr_, nz_, tr_, tz_, mstar, ds, dn, j, t
 
 
 @njit(cache=True, inline="always")
@@ -196,6 +211,18 @@ def _push(f_contact, s, master, rigid, j, t, fr, fz):
         f_contact[a, 1] -= (1.0 - t) * fz
         f_contact[b, 0] -= t * fr
         f_contact[b, 1] -= t * fz
+
+
+@njit(cache=True, inline="always")
+def _normal_force(kn, g, zeta, kappa, mstar, dn, dt0):
+    """Normal contact force of a penetrating slave (g < 0): the penalty -k_n g plus, with
+    ``zeta`` > 0, a dashpot of ``zeta`` times the critical damping of the slave's penalty
+    oscillator (c = 2 zeta sqrt(k_n m*) = 2 zeta sqrt(kappa) m*/dt0) on the normal approach rate
+    dn/dt0; never tensile."""
+    f = -kn * g
+    if zeta > 0.0:
+        f -= 2.0 * zeta * np.sqrt(kappa) * mstar * dn / (dt0 * dt0)
+    return max(0.0, f)
 
 
 @njit(cache=True, inline="always")
@@ -220,7 +247,8 @@ def _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_sha
 
 @njit(cache=True)
 def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu, ut, gap, fn,
-                   ft, seg, tpar, f_contact, heat_node, heat_share, search_depth, nsign=1.0, nearest=False):
+                   ft, seg, tpar, f_contact, heat_node, heat_share, search_depth, nsign=1.0, nearest=False,
+                   zeta=0.0):
     """Penalty contact forces of one pair at the current configuration.
 
     Accumulates the nodal contact forces (N) into ``f_contact`` and the frictional heat (J) of
@@ -236,7 +264,7 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
     ncont = 0
     for k in range(ns):
         s = slave[k]
-        found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
+        found, g, nr_, nz_, tr_, tz_, mstar, ds, dn, j, t = _locate(k, x, x_prev, mass, slave, master,
                                                                 rigid, z_wall, nsign, nearest)
         if not found:
             gap[k] = 1e30
@@ -255,7 +283,7 @@ def contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa, dt0, mu
             continue
         ncont += 1
         kn = kappa * mstar / (dt0 * dt0)
-        fnk = -kn * g
+        fnk = _normal_force(kn, g, zeta, kappa, mstar, dn, dt0)
         ftk, d = _coulomb(k, kn, fnk, mu, ds, ut, s, master, rigid, j, t, heat_node, heat_share)
         dissipated += d
         fn[k] = fnk
@@ -299,7 +327,7 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
     latch_at = czp[P_LATCH]            # latch once delta_m >= latch_at * delta_c (< 0: never)
     for k in range(ns):
         s = slave[k]
-        found, g, nr_, nz_, tr_, tz_, mstar, ds, j, t = _locate(k, x, x_prev, mass, slave, master,
+        found, g, nr_, nz_, tr_, tz_, mstar, ds, dn, j, t = _locate(k, x, x_prev, mass, slave, master,
                                                                 rigid, z_wall, nsign, nearest)
         if not found:
             gap[k] = 1e30
@@ -410,7 +438,7 @@ def cohesive_contact_kernel(x, x_prev, mass, slave, master, rigid, z_wall, kappa
 
 @njit(cache=True)
 def sphere_contact_kernel(x, x_prev, mass, slave, ball, radius, kappa, dt0, mu, ut, gap, fn, ft,
-                          f_contact, heat_node, heat_share):
+                          f_contact, heat_node, heat_share, zeta=0.0):
     """Penalty contact of slave nodes with a rigid sphere of ``radius`` centred on node ``ball``
     (the launch ball; its node carries the ball's mass and receives the reaction).  Gap g = |x_s - c|
     - R (< 0 inside), normal = (x_s - c)/|x_s - c|; k_n = kappa m*/dt0^2 with m* the reduced mass
@@ -439,8 +467,9 @@ def sphere_contact_kernel(x, x_prev, mass, slave, ball, radius, kappa, dt0, mu, 
         ms = mass[s]
         mstar = ms * mb / (ms + mb)
         kn = kappa * mstar / (dt0 * dt0)
-        fnk = -kn * g
         ds = ((x[s, 0] - x_prev[s, 0]) - dcr) * tr_ + ((x[s, 1] - x_prev[s, 1]) - dcz) * tz_
+        dn = ((x[s, 0] - x_prev[s, 0]) - dcr) * nr_ + ((x[s, 1] - x_prev[s, 1]) - dcz) * nz_
+        fnk = _normal_force(kn, g, zeta, kappa, mstar, dn, dt0)
         ftk, dd = _coulomb(k, kn, fnk, mu, ds, ut, s, no_master, True, 0, 0.0, heat_node, heat_share)
         dissipated += dd
         fn[k] = fnk

@@ -50,8 +50,8 @@ class LaunchError(BcpError, RuntimeError):
 
 def launch_model(ball_velocity, *, diameter=16.4e-6, divisions=60, material="table2", membrane=None,
                  membrane_radius=500e-6, membrane_thickness=80e-6, ball_radius=100e-6, ball_density=BALL_DENSITY,
-                 friction=DEFAULT_FRICTION, ball_friction=0.0, temperature=293.0, fine_width_factor=1.5,
-                 membrane_growth=1.15, hourglass=None, kappa=0.5, dt_safety=0.9, history_every=10,
+                 friction=DEFAULT_FRICTION, ball_friction=0.0, contact_damping=1.0, temperature=293.0, fine_width_factor=1.5,
+                 membrane_growth=1.15, membrane_max_size=8e-6, membrane_max_depth_size=None, hourglass=None, kappa=0.5, dt_safety=0.9, history_every=10,
                  gap_factor=0.01) -> Simulation:
     """The launch model at ball velocity ``ball_velocity`` [m/s] (see the module docstring).
 
@@ -79,20 +79,23 @@ def launch_model(ball_velocity, *, diameter=16.4e-6, divisions=60, material="tab
     mem = membrane if membrane is not None else pdms_table1()
     particle = sphere_mesh(D, divisions, center_z=-(0.5 * D + gap_factor * h))
     pad = membrane_mesh(h, radius=membrane_radius, thickness=membrane_thickness,
-                        fine_width=fine_width_factor * D, fine_depth=0.25 * D, growth=membrane_growth)
+                        fine_width=fine_width_factor * D, fine_depth=0.25 * D, growth=membrane_growth,
+                        max_size=membrane_max_size, max_depth_size=membrane_max_depth_size)
     mass = ball_density * 4.0 / 3.0 * math.pi * ball_radius ** 3
     ball = RigidBall("ball", ball_radius, mass, membrane_thickness + ball_radius + gap_factor * h, -vb)
     bodies = [Body("particle", particle, mat, temperature=temperature),
               Body("membrane", pad, mem, temperature=temperature), ball]
-    contacts = [ContactSpec("particle", "membrane", friction=friction, kappa=kappa, normal_sign=-1.0, nearest=True),
-                ContactSpec("membrane", "ball", friction=ball_friction, kappa=kappa, slave_surface="back")]
+    contacts = [ContactSpec("particle", "membrane", friction=friction, kappa=kappa, normal_sign=-1.0, nearest=True,
+                            damping=contact_damping),
+                ContactSpec("membrane", "ball", friction=ball_friction, kappa=kappa, slave_surface="back",
+                            damping=contact_damping)]
     config = {"model": "launch", "ball_velocity": vb, "diameter": D, "divisions": divisions,
               "material": _spec(material), "membrane": {"mu": mem.mu, "kappa": mem.kappa, "lambda_L": mem.lambda_L,
                                                         "rho": mem.rho, "form": mem.form},
               "membrane_radius": membrane_radius, "membrane_thickness": membrane_thickness,
               "ball_radius": ball_radius, "ball_density": ball_density, "ball_mass_kg": mass, "friction": friction,
-              "ball_friction": ball_friction, "temperature": temperature, "fine_width_factor": fine_width_factor,
-              "membrane_growth": membrane_growth, "kappa": kappa, "dt_safety": dt_safety,
+              "ball_friction": ball_friction, "contact_damping": contact_damping, "temperature": temperature, "fine_width_factor": fine_width_factor,
+              "membrane_growth": membrane_growth, "membrane_max_size": membrane_max_size, "membrane_max_depth_size": membrane_max_depth_size, "kappa": kappa, "dt_safety": dt_safety,
               "history_every": history_every, "gap_factor": gap_factor}
     return Simulation(bodies, contacts, hourglass=hourglass or HourglassControl(), dt_safety=dt_safety,
                       history_every=history_every, config=config)
@@ -207,18 +210,22 @@ def launch_summary(sim, monitor=None) -> dict:
 
 
 def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, max_time_ns=600.0, progress=None,
-                       **model):
+                       guess=None, snapshot_every_ns=None, **model):
     """The ball velocity whose launch gives the terminal velocity ``target`` [m/s] within ``tol``
-    (relative): secant steps on v_terminal(V_b), safeguarded by a bracket that is widened from the
-    first guess V_b = target up to ``bracket`` x target.  Returns (V_b, summary, simulation).
-    Raises :class:`LaunchError` when the target cannot be reached within the bracket."""
+    (relative): secant steps on v_terminal(V_b), safeguarded by a bracket ``bracket`` x target,
+    from the first guess ``guess`` (default V_b = 2/3 target: v_terminal ~ 1.5 V_b for the Table 1
+    pad).  ``snapshot_every_ns``: field snapshots of every launch at that interval.  Returns
+    (V_b, summary, simulation).  Raises :class:`LaunchError` when the target cannot be reached
+    within the bracket."""
     v_t = _check_velocity(target)
     say = progress or (lambda *a: None)
     cache = {}
 
     def launch(vb):
         sim = launch_model(vb, **model)
-        mon = run_launch(sim, max_time_ns)
+        snaps = (np.arange(snapshot_every_ns, max_time_ns + 1e-9, snapshot_every_ns) * 1e-9
+                 if snapshot_every_ns else ())
+        mon = run_launch(sim, max_time_ns, snapshot_times=snaps)
         s = launch_summary(sim, mon)
         if not s["separated"]:
             raise LaunchError(f"ball velocity {vb:.4g} m/s: the particle had not left the membrane after "
@@ -229,7 +236,7 @@ def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, 
         return s["terminal_velocity_m_per_s"] - v_t
 
     lo_lim, hi_lim = bracket[0] * v_t, bracket[1] * v_t
-    x0 = v_t
+    x0 = min(max(float(guess) if guess is not None else 2.0 * v_t / 3.0, lo_lim), hi_lim)
     f0 = launch(x0)
     # a second point from the first's ratio (v_terminal is nearly proportional to V_b)
     vt0 = f0 + v_t

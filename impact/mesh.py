@@ -221,8 +221,10 @@ def sphere_mesh(diameter: float, divisions: int = 60, center_z: float | None = N
 def graded_coordinates(fine_length: float, total_length: float, h: float,
                        growth: float = 1.1, max_size: float | None = None) -> np.ndarray:
     """1-D seed: uniform size ``h`` over ``fine_length``, then geometric growth up to
-    ``total_length`` (the last cell is stretched to end exactly there).  Returns increasing
-    coordinates starting at 0 (m)."""
+    ``total_length`` (the last cell is stretched to end exactly there), capped at ``max_size``
+    (cells of ``max_size`` after the growth reaches it; every graded cell is then scaled by one
+    factor so that they end exactly at ``total_length``).  Returns increasing coordinates starting
+    at 0 (m)."""
     h = _check_positive("element size", h)
     total_length = _check_positive("block length", total_length)
     if growth < 1.0:
@@ -245,7 +247,17 @@ def graded_coordinates(fine_length: float, total_length: float, h: float,
         return hf * sum(g ** k for k in range(1, n + 1))
 
     lo, hi = 1.0, growth
-    if length(lo) > rest:  # fewer cells needed than even uniform: shrink uniformly
+    if max_size is not None and hf * growth ** n > max_size:
+        # the cap binds: geometric growth up to max_size, then cells of max_size; all scaled by
+        # one factor (<= 1, ratios kept) so that they end exactly at total_length
+        sizes = [min(hf * growth, max_size)]
+        while sum(sizes) < rest:
+            sizes.append(min(sizes[-1] * growth, max_size))
+        sizes = np.asarray(sizes)
+        if len(sizes) > 1 and sum(sizes) - rest > 0.5 * sizes[-1]:
+            sizes = sizes[:-1]
+        sizes *= rest / sizes.sum()
+    elif length(lo) > rest:  # fewer cells needed than even uniform: shrink uniformly
         sizes = np.full(n, rest / n)
     else:
         for _ in range(100):
@@ -255,8 +267,6 @@ def graded_coordinates(fine_length: float, total_length: float, h: float,
             else:
                 lo = mid
         sizes = hf * lo ** np.arange(1, n + 1)
-        if max_size is not None:
-            sizes = np.minimum(sizes, max_size)
         sizes *= rest / sizes.sum()
     c = np.concatenate([coords, coords[-1] + np.cumsum(sizes)])
     c[-1] = total_length
@@ -302,13 +312,15 @@ def substrate_mesh(h: float, width: float = 500e-6, height: float = 500e-6,
 
 
 def membrane_mesh(h: float, radius: float = 500e-6, thickness: float = 80e-6, fine_width: float = 25e-6,
-                  fine_depth: float = 2e-6, growth: float = 1.15, max_size: float = 8e-6) -> Mesh:
+                  fine_depth: float = 2e-6, growth: float = 1.15, max_size: float = 8e-6,
+                  max_depth_size: float | None = None) -> Mesh:
     """The alpha-LIPIT launch membrane (paper Table 1: 80 µm thick, 1000 µm wide): a block r in
     [0, radius], z in [0, thickness]; its front face z = 0 faces -z (the particle rests against it
     from below and is launched along -z, towards a substrate below, as in ``particle_impact``), the
     back face z = thickness is hit by the ball from above.  Graded: size ``h`` (the particle's) over
     ``fine_width`` x ``fine_depth`` at the front face near the axis, geometric ``growth`` outside up
-    to about ``max_size``.
+    to ``max_size`` along r and ``max_depth_size`` (default ``max_size``) through the thickness (the
+    launch's compressive wave crosses the thickness: its front is as sharp as these cells allow).
 
     ``surface`` is the front face ordered by r (the master of the particle contact: a bottom face,
     ``ContactSpec(normal_sign=-1)``); ``info["surfaces"]["back"]`` the back face (the slave of the
@@ -317,7 +329,7 @@ def membrane_mesh(h: float, radius: float = 500e-6, thickness: float = 80e-6, fi
     radius = _check_positive("membrane radius", radius)
     thickness = _check_positive("membrane thickness", thickness)
     rc = graded_coordinates(fine_width, radius, h, growth, max_size)
-    zc = graded_coordinates(fine_depth, thickness, h, growth, max_size)
+    zc = graded_coordinates(fine_depth, thickness, h, growth, max_depth_size or max_size)
     nodes, elements = block_mesh(rc, zc)
     nr = len(rc)
     front = np.arange(nr)

@@ -29,7 +29,7 @@ def _snapshot_times(diameter_m, velocity, t_cap, n):
 
 def run_impact_case(velocity, out=None, *, time_ns=None, max_time_ns=DEFAULT_MAX_TIME_NS,
                     snapshots=6, vtk=True, png=True, progress=False, serial=False, resume_run=False,
-                    checkpoint_every_s=60.0, monitor=None, say=None, **model) -> dict:
+                    checkpoint_every_s=60.0, monitor=None, say=None, sim=None, **model) -> dict:
     """Run one particle impact (``impact.models.particle_impact(velocity, **model)``) and return its
     summary (``impact.metrics.impact_summary`` + ``model``).
 
@@ -37,7 +37,8 @@ def run_impact_case(velocity, out=None, *, time_ns=None, max_time_ns=DEFAULT_MAX
     outcome is settled (rebound or bonded), at most ``max_time_ns``.  With ``out`` the outputs are
     written there (``impact.outputs.write_outputs``) and a checkpoint is kept
     (``out/checkpoint.npz``; ``resume_run=True`` continues from it).  ``say``: a callable for
-    progress messages (e.g. ``print``).
+    progress messages (e.g. ``print``).  ``sim``: a model already built (e.g. the impact of a launched
+    particle, :func:`impact.launch.impact_after_launch`) instead of ``particle_impact(velocity, **model)``.
     """
     v = float(velocity)
     if not (np.isfinite(v) and v > 0):
@@ -59,7 +60,7 @@ def run_impact_case(velocity, out=None, *, time_ns=None, max_time_ns=DEFAULT_MAX
             say(f"resumed at t = {sim.t * 1e9:.2f} ns (step {sim.step_count})")
         if monitor is not None:
             monitor.replay(sim.history_arrays(), sim.E0)
-    else:
+    elif sim is None:
         sim = particle_impact(v, **model)
     sim.parallel = False if serial else "auto"
     t_end = (time_ns if time_ns is not None else max_time_ns) * 1e-9

@@ -122,6 +122,7 @@ class ContactSpec:
     slave_surface: str = "surface"  #: the slave body's ``mesh.surface`` or a named ``mesh.info["surfaces"]`` entry
     normal_sign: float = 1.0      #: -1 when the master surface is a bottom face (outward normal -z)
     nearest: bool = False         #: search the nearest master segment (the master may fold back)
+    damping: float = 0.0          #: normal contact damping, fraction of critical (impact.contact)
 
 
 @dataclass
@@ -360,7 +361,8 @@ class Simulation:
                 raise InputError(f"contact {spec.slave!r}-{spec.master!r}: a rigid ball takes no adhesion model")
             pair = ContactPair(slave, master, z_wall=spec.z_wall, friction=spec.friction,
                                kappa=spec.kappa, adhesion=spec.adhesion, velocity=spec.velocity,
-                               normal_sign=float(spec.normal_sign), nearest=bool(spec.nearest))
+                               normal_sign=float(spec.normal_sign), nearest=bool(spec.nearest),
+                               damping=float(spec.damping))
             pair.ball = ball
             if pair.cohesive:
                 # interface temperature of a slave node: mean of its body's elements around it
@@ -562,7 +564,7 @@ class Simulation:
                 d, _ = sphere_contact_kernel(self.x, self.x_prev, self.mass, pair.slave, pair.ball[0],
                                              pair.ball[1], pair.kappa, dt0, pair.friction, pair.ut,
                                              pair.gap, pair.fn, pair.ft, self.f[3], self.heat_node,
-                                             pair.heat_share)
+                                             pair.heat_share, pair.damping)
             elif pair.cohesive:
                 d, _, lim, ncl = cohesive_contact_kernel(
                     self.x, self.x_prev, self.mass, pair.slave, master, pair.rigid, pair.z_wall,
@@ -578,7 +580,7 @@ class Simulation:
                                       pair.rigid, pair.z_wall, pair.kappa, dt0, pair.friction,
                                       pair.ut, pair.gap, pair.fn, pair.ft, pair.seg, pair.tpar,
                                       self.f[3], self.heat_node, pair.heat_share, 1e30, pair.normal_sign,
-                                      pair.nearest)
+                                      pair.nearest, pair.damping)
             self.friction_work += d
             pair.friction_acc[0] += d
         self.timers[1] += _time.perf_counter() - tm0
