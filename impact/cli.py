@@ -99,8 +99,89 @@ def register(subparsers) -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--serial", action="store_true",
                    help="single-threaded kernels (default: timed automatic choice)")
+    p.add_argument("--launch", action="store_true",
+                   help="the paper's full sequence: alpha-LIPIT launch to the terminal velocity --velocity "
+                   "(membrane pad of Table 1, ball velocity found by root finding), flight, then the impact of the "
+                   "launched, pre-deformed particle (outputs in OUT/launch and OUT/impact)")
+    p.add_argument("--compare-sphere", action="store_true",
+                   help="with --launch: also the impact of an undeformed sphere at the launched velocity "
+                   "(OUT/sphere) and the comparison of paper Fig. 14 (OUT/fig14_eps_p.png, fig14_temperature.png)")
     p.set_defaults(handler=run_impact)
+    register_launch(subparsers)
     return p
+
+
+def register_launch(subparsers) -> argparse.ArgumentParser:
+    """The ``launch`` sub-command: the alpha-LIPIT launch alone."""
+    p = subparsers.add_parser(
+        "launch",
+        help="alpha-LIPIT launch: the membrane pad accelerates the particle (paper Figs. 10-15)",
+        description="Axisymmetric launch of a particle by the PDMS membrane of Table 1 driven by a rigid "
+        "ball (R 100 µm) on its back face. --velocity is the particle's terminal velocity: the ball "
+        "velocity is found by root finding (or give --ball-velocity). Writes summary.json "
+        "(terminal_velocity_m_per_s, ball_velocity_m_per_s, deformation_ratio, timelines, dissipation at "
+        "separation), launch_history.csv, history.csv, eps_p/temperature maps during the acceleration "
+        "(Figs. 12-13) and launch_histories.png (Fig. 15a/c) to --out.",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--velocity", type=float, help="terminal particle velocity (m/s, > 0)")
+    g.add_argument("--ball-velocity", type=float, help="ball velocity (m/s, > 0) instead of a target")
+    p.add_argument("--material", default="table2", help="particle material (as for bcp impact)")
+    p.add_argument("--diameter-um", type=float, default=16.4, help="particle diameter D_p (µm)")
+    p.add_argument("--mesh-divisions", type=int, default=60, help="elements across the particle diameter")
+    p.add_argument("--friction", type=float, default=DEFAULT_FRICTION,
+                   help="particle-membrane Coulomb coefficient (not given in the paper)")
+    p.add_argument("--temperature", type=float, default=293.0, help="initial temperature (K)")
+    p.add_argument("--tolerance", type=float, default=0.005, help="relative tolerance of the terminal velocity")
+    p.add_argument("--max-time-ns", type=float, default=800.0, help="cap of one launch (ns)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--vtk", action="store_true", help="also write the snapshots as VTK (VTU/PVD)")
+    p.set_defaults(handler=run_launch_cli)
+    return p
+
+
+def _check_launch_args(args):
+    import math  # noqa: PLC0415
+    for name in ("velocity", "ball_velocity"):
+        v = getattr(args, name, None)
+        if v is not None and not (math.isfinite(v) and v > 0):
+            raise InputError(f"--{name.replace('_', '-')} must be a positive number of m/s, got {v}")
+    if not (args.diameter_um > 0):
+        raise InputError(f"--diameter-um must be positive, got {args.diameter_um}")
+    if args.mesh_divisions < 8:
+        raise InputError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
+    if args.friction < 0:
+        raise InputError(f"--friction must be >= 0, got {args.friction}")
+
+
+def run_launch_cli(args) -> int:
+    """Handler of ``bcp launch``."""
+    from pathlib import Path  # noqa: PLC0415
+
+    from .launch_runs import run_launch_case  # noqa: PLC0415
+
+    _check_launch_args(args)
+    if not (0 < args.tolerance < 0.5):
+        raise InputError(f"--tolerance must be in (0, 0.5), got {args.tolerance}")
+    if not (args.max_time_ns > 0):
+        raise InputError(f"--max-time-ns must be positive, got {args.max_time_ns}")
+    out = Path(args.out)
+    s = run_launch_case(args.velocity, out, ball_velocity=args.ball_velocity, tol=args.tolerance,
+                        max_time_ns=args.max_time_ns, vtk=args.vtk, say=print, diameter=args.diameter_um * 1e-6,
+                        divisions=args.mesh_divisions, material=_material_spec(args.material),
+                        friction=args.friction, temperature=args.temperature)
+    _print_launch(s)
+    print(f"wrote {len(s.get('files', {}))} outputs to {out}")
+    return 0
+
+
+def _print_launch(s):
+    dur = s.get("launch_duration_s")
+    print(f"launch: ball {s['ball_velocity_m_per_s']:.2f} m/s -> particle {s['terminal_velocity_m_per_s']:.2f} m/s  "
+          f"R_D = {s['deformation_ratio']:.4f}  max eps_p = {s['max_eps_p']:.4f}  "
+          f"max dT = {s['max_temperature_rise_K']:.1f} K  plastic {s['plastic_dissipation_at_separation_J'] * 1e9:.3f} nJ"
+          f"  friction {s['frictional_dissipation_J'] * 1e9:.3f} nJ"
+          + (f"  duration {dur * 1e9:.0f} ns" if dur else "") + f"  wall {s['wall_time_s']:.1f} s")
 
 
 def register_sweep(subparsers) -> argparse.ArgumentParser:
@@ -244,14 +325,34 @@ def run_impact(args) -> int:
             raise FileNotFoundError(f"--adhesion: file {args.adhesion!r} not found")
         adhesion = make_adhesion(args.adhesion)
     out = Path(args.out)
-    s = run_impact_case(args.velocity, out, time_ns=args.time_ns, max_time_ns=args.max_time_ns,
-                        snapshots=args.snapshots, vtk=not args.no_vtk, progress=not args.no_progress,
-                        serial=args.serial, resume_run=args.resume, checkpoint_every_s=args.checkpoint_every,
-                        diameter=args.diameter_um * 1e-6, divisions=args.mesh_divisions,
-                        material=_material_spec(args.material), substrate=_substrate_spec(args.substrate),
-                        friction=args.friction, temperature=args.temperature,
-                        hourglass=HourglassControl(args.hourglass_stiffness, args.hourglass_viscous),
-                        adhesion=adhesion, say=print)
+    if args.compare_sphere and not args.launch:
+        raise InputError("--compare-sphere needs --launch")
+    if args.launch:
+        if args.resume:
+            raise InputError("--resume is not available with --launch (the launch is rerun)")
+        from .launch_runs import run_launch_impact_case  # noqa: PLC0415
+        res = run_launch_impact_case(
+            args.velocity, out, adhesion=adhesion, substrate=_substrate_spec(args.substrate), friction=args.friction,
+            time_ns=args.time_ns, max_time_ns=args.max_time_ns, compare_sphere=args.compare_sphere,
+            snapshots=args.snapshots, vtk=not args.no_vtk, progress=not args.no_progress, say=print,
+            diameter=args.diameter_um * 1e-6, divisions=args.mesh_divisions, material=_material_spec(args.material),
+            temperature=args.temperature, hourglass=HourglassControl(args.hourglass_stiffness, args.hourglass_viscous))
+        _print_launch(res["launch"])
+        s = res["impact"]
+        if "sphere" in res:
+            sp = res["sphere"]
+            print(f"undeformed sphere at the same velocity: COR e = {sp['coefficient_of_restitution']:.4f}  "
+                  f"max eps_p = {sp['max_eps_p_history']:.3f}  max T = {sp['max_temperature_K']:.1f} K  "
+                  f"outcome: {sp['outcome']}")
+    else:
+        s = run_impact_case(args.velocity, out, time_ns=args.time_ns, max_time_ns=args.max_time_ns,
+                            snapshots=args.snapshots, vtk=not args.no_vtk, progress=not args.no_progress,
+                            serial=args.serial, resume_run=args.resume, checkpoint_every_s=args.checkpoint_every,
+                            diameter=args.diameter_um * 1e-6, divisions=args.mesh_divisions,
+                            material=_material_spec(args.material), substrate=_substrate_spec(args.substrate),
+                            friction=args.friction, temperature=args.temperature,
+                            hourglass=HourglassControl(args.hourglass_stiffness, args.hourglass_viscous),
+                            adhesion=adhesion, say=print)
     cor = s["coefficient_of_restitution"]
     line = (f"COR e = {cor:.4f}  rebound {s['rebound_velocity_m_per_s']:.2f} m/s  "
             f"D_c = {s['contact_diameter_m'] * 1e6:.3f} µm  R_D = {s['deformation_ratio']:.4f}  "

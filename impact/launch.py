@@ -10,9 +10,9 @@ wraps around the particle and throws it along -z (towards a substrate below, the
 ``impact.models.particle_impact``).  Particle-membrane contact: Coulomb friction with frictional
 heating (eq. 20, shared equally); ball-membrane contact: frictionless (the paper says nothing of it).
 
-Timelines (paper Fig. 10): ``t_ex`` from the ball's first contact, ``t_ac`` from the particle's
-first contact force (the wave has reached the front face and pushes it), separation = the last
-particle-membrane contact.  The launch ends when the particle has left the membrane for
+Timelines (paper Fig. 10): ``t_ex`` from the ball's first contact, ``t_ac`` from the moment the
+particle starts to accelerate (its velocity first exceeds 1 % of the terminal velocity: the wave
+has reached the front face and pushes it), separation = the last particle-membrane contact.  The launch ends when the particle has left the membrane for
 ``separated_for_s`` and its centre-of-mass velocity has settled (``LaunchMonitor``); the membrane
 is then dropped and the particle's state handed to the impact (``impact_after_launch``).
 
@@ -37,11 +37,14 @@ from .models import _check_velocity, _spec, make_material
 from .solver import Body, ContactSpec, HourglassControl, RigidBall, Simulation
 
 __all__ = ["LaunchError", "LaunchMonitor", "launch_model", "run_launch", "launch_summary", "find_ball_velocity",
-           "impact_after_launch", "BALL_DENSITY"]
+           "impact_after_launch", "BALL_DENSITY", "DEFAULT_LAUNCH_MAX_TIME_NS"]
 
 #: density of the rigid ball [kg/m^3]: the paper does not give its mass; steel's (an assumption:
 #: the ball outweighs the membrane region it pushes by orders of magnitude, so V_b barely changes)
 BALL_DENSITY = 7800.0
+
+#: cap of one launch (ns): the Table 1 pad's particle leaves 250-450 ns after the ball's first contact
+DEFAULT_LAUNCH_MAX_TIME_NS = 800.0
 
 
 class LaunchError(BcpError, RuntimeError):
@@ -149,9 +152,10 @@ class LaunchMonitor:
         return False
 
 
-def run_launch(sim, max_time_ns=600.0, monitor=None, progress=False, snapshot_times=(), checkpoint_path=None):
+def run_launch(sim, max_time_ns=None, monitor=None, progress=False, snapshot_times=(), checkpoint_path=None):
     """Run the launch until the particle flies (``LaunchMonitor``) or ``max_time_ns``; returns the monitor."""
     monitor = monitor or LaunchMonitor()
+    max_time_ns = DEFAULT_LAUNCH_MAX_TIME_NS if max_time_ns is None else max_time_ns
     sim.run(max_time_ns * 1e-9, progress=progress, snapshot_times=snapshot_times, stop_when=monitor,
             checkpoint_path=checkpoint_path)
     sim.launch_monitor = monitor
@@ -179,6 +183,11 @@ def launch_summary(sim, monitor=None) -> dict:
     W, H = _particle_shape(sim)
     acc = np.gradient(-vz, t) if t.size > 2 else np.zeros_like(t)
     t_sep = monitor.t_separation if monitor else None
+    # t_ac = 0 (paper Fig. 10): the particle starts to accelerate, i.e. its velocity first exceeds
+    # 1 % of the terminal one (the first contact force flickers while the membrane's front face
+    # creeps towards it ahead of the wave: reported separately)
+    moving = np.flatnonzero(-vz > 0.01 * max(-vz[-1], 1e-30))
+    t_ac = float(t[moving[0]]) if moving.size and monitor is not None and monitor.t_accel is not None else None
     i_sep = int(np.searchsorted(t, t_sep)) if t_sep is not None else len(t) - 1
     i_sep = min(i_sep, len(t) - 1)
     pair = sim.contacts[0]
@@ -187,13 +196,17 @@ def launch_summary(sim, monitor=None) -> dict:
            "separated": bool(monitor is not None and monitor.settled_at_s is not None),
            "deformation_ratio": 1.0 - H / W, "particle_height_m": H, "particle_width_m": W,
            "t_ball_contact_s": None if monitor is None else monitor.t_ball,
-           "t_acceleration_start_s": None if monitor is None else monitor.t_accel,
+           "t_first_particle_contact_s": None if monitor is None else monitor.t_accel,
+           "t_acceleration_start_s": t_ac,
            "t_separation_s": t_sep,
-           "launch_duration_s": (t_sep - monitor.t_accel) if monitor and t_sep and monitor.t_accel else None,
-           "wave_transit_s": (monitor.t_accel - monitor.t_ball) if monitor and monitor.t_accel and monitor.t_ball else None,
+           "launch_duration_s": (t_sep - t_ac) if t_sep is not None and t_ac is not None else None,
+           "wave_transit_s": (t_ac - monitor.t_ball) if t_ac is not None and monitor.t_ball is not None else None,
            "max_eps_p": float(np.max(h["particle_max_eps_p"])), "max_temperature_K": float(np.max(h["particle_max_T_K"])),
            "max_temperature_rise_K": float(np.max(h["particle_max_T_K"]) - blk.body.temperature),
            "plastic_dissipation_at_separation_J": float(h["particle_plastic_J"][i_sep]),
+           # kinetic energy of the particle's motion relative to its centre of mass (its ringing):
+           # what the free flight could relax before the impact (docs/impact.md "Launch")
+           "internal_kinetic_J": float(h["particle_KE_J"][-1] - 0.5 * float(sim.mass[blk.n0:blk.n1].sum()) * vz[-1] ** 2),
            "plastic_dissipation_J": float(sim.plastic_work[sl].sum()),
            "frictional_dissipation_J": float(pair.friction_acc[0]),
            "peak_acceleration_m_per_s2": float(acc.max()), "peak_acceleration_g": float(acc.max() / 9.8),
@@ -209,7 +222,7 @@ def launch_summary(sim, monitor=None) -> dict:
     return out
 
 
-def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, max_time_ns=600.0, progress=None,
+def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, max_time_ns=None, progress=None,
                        guess=None, snapshot_every_ns=None, **model):
     """The ball velocity whose launch gives the terminal velocity ``target`` [m/s] within ``tol``
     (relative): secant steps on v_terminal(V_b), safeguarded by a bracket ``bracket`` x target,
@@ -219,6 +232,7 @@ def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, 
     within the bracket."""
     v_t = _check_velocity(target)
     say = progress or (lambda *a: None)
+    max_time_ns = DEFAULT_LAUNCH_MAX_TIME_NS if max_time_ns is None else max_time_ns
     cache = {}
 
     def launch(vb):

@@ -21,15 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from .defaults import DEFAULT_FRICTION
-from .launch import find_ball_velocity, impact_after_launch, launch_model, launch_summary, run_launch
+from .launch import (DEFAULT_LAUNCH_MAX_TIME_NS, find_ball_velocity, impact_after_launch, launch_model,
+                     launch_summary, run_launch)
 from .outputs import plot_field_panels, write_history_csv, write_pvd, write_summary_json, write_vtu
 from .runs import DEFAULT_MAX_TIME_NS, run_impact_case
 
 __all__ = ["run_launch_case", "run_launch_impact_case", "DEFAULT_LAUNCH_MAX_TIME_NS", "write_launch_outputs",
            "plot_launch_histories", "plot_fig14"]
-
-#: cap of one launch (ns): the Table 1 pad's particle leaves 300-450 ns after the ball's contact
-DEFAULT_LAUNCH_MAX_TIME_NS = 800.0
 
 
 def run_launch_case(velocity=None, out=None, *, ball_velocity=None, guess=None, tol=0.005,
