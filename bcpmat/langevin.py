@@ -1,16 +1,16 @@
 """Langevin function and its inverse (eight-chain model, paper eqs. 4-5).
 
 The Langevin function is ``L(y) = coth(y) - 1/y``.  The eight-chain law needs its inverse
-``L^-1(x)`` for ``0 <= x < 1``.  By default the inverse is *exact* (relative error below 1e-10 on
-[0, 1 - 1e-9]): Bergström's piecewise approximant as starting value, then Newton steps on
-``L(y) - x = 0`` until the step is below 1e-13 relative.  The classical approximants are selectable
+``L^-1(x)`` for ``0 <= x < 1``.  By default the inverse is *exact*: Kröger's approximant as
+starting value, then two Newton steps on ``L(y) - x = 0`` (measured relative error < 4e-13 on
+(0, 1); ``tests/bcpmat/test_langevin.py`` asserts 1e-12; docs/constitutive.md).  The classical approximants are selectable
 for comparison with other codes; their maximum relative errors on (0, 1) are measured by
 ``tests/bcpmat/test_langevin.py`` and documented here:
 
 ============  =====================================================================  ==============
 code          formula                                                                max rel. error
 ============  =====================================================================  ==============
-``exact``     Newton-refined (default)                                               < 1e-10
+``exact``     Kröger + two Newton steps (default)                                    < 4e-13
 ``cohen``     Cohen (1991) rounded Padé  x (3 - x^2) / (1 - x^2)                      4.94 %
 ``jedynak``   Jedynak (2015)  x (3 - 2.6 x + 0.7 x^2) / ((1 - x)(1 + 0.1 x))          1.52 %
 ``bergstrom`` Bergström (1999)  1.31446 tan(1.58986 x) + 0.91209 x  (|x| < 0.84136),  0.064 %
