@@ -20,7 +20,7 @@ import sys
 __all__ = ["main", "build_parser", "PLUGIN_MODULES"]
 
 #: modules that contribute sub-commands, in help order
-PLUGIN_MODULES = ("bcpmat.cli_drive", "fits.cli", "impact.cli")
+PLUGIN_MODULES = ("bcpmat.cli_drive", "fits.cli", "fits.cli_impact", "impact.cli")
 
 
 def build_parser() -> argparse.ArgumentParser:
