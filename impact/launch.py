@@ -7,8 +7,11 @@ z in [0, 80 µm] with its front face z = 0 towards -z; the particle rests agains
 below; the rigid ball (R = 100 µm; the paper replaces the gold ablation by it) hits the back face
 from above with velocity V_b.  The compressive wave crosses the membrane, the front face bulges,
 wraps around the particle and throws it along -z (towards a substrate below, the orientation of
-``impact.models.particle_impact``).  Particle-membrane contact: Coulomb friction with frictional
-heating (eq. 20, shared equally); ball-membrane contact: frictionless (the paper says nothing of it).
+``impact.models.particle_impact``).  Particle-membrane contact: two passes (particle nodes against
+the membrane's front face and the front face's nodes against the particle's surface: the membrane
+wraps around the particle), Coulomb friction with frictional heating (eq. 20, shared equally),
+normal damping at critical (``impact.contact``); ball-membrane contact: frictionless (the paper
+says nothing of it).
 
 Timelines (paper Fig. 10): ``t_ex`` from the ball's first contact, ``t_ac`` from the moment the
 particle starts to accelerate (its velocity first exceeds 1 % of the terminal velocity: the wave
@@ -54,11 +57,14 @@ class LaunchError(BcpError, RuntimeError):
 def launch_model(ball_velocity, *, diameter=16.4e-6, divisions=60, material="table2", membrane=None,
                  membrane_radius=500e-6, membrane_thickness=80e-6, ball_radius=100e-6, ball_density=BALL_DENSITY,
                  friction=DEFAULT_FRICTION, ball_friction=0.0, contact_damping=1.0, temperature=293.0, fine_width_factor=1.5,
-                 membrane_growth=1.15, membrane_max_size=8e-6, membrane_max_depth_size=None, hourglass=None, kappa=0.5, dt_safety=0.9, history_every=10,
+                 membrane_growth=1.15, membrane_max_size=8e-6, membrane_max_depth_size=None, hourglass=None, membrane_hourglass=0.15, kappa=0.5, dt_safety=0.9, history_every=10,
                  gap_factor=0.01) -> Simulation:
     """The launch model at ball velocity ``ball_velocity`` [m/s] (see the module docstring).
 
-    ``membrane``: an :class:`impact.hyperelastic.ArrudaBoyce` (default Table 1 PDMS, Abaqus form).
+    ``membrane``: an :class:`impact.hyperelastic.ArrudaBoyce` (default Table 1 PDMS, Abaqus form);
+    ``membrane_hourglass``: its Flanagan-Belytschko stiffness coefficient (or (stiffness, viscous)),
+    0.15: with the particle's 0.05 the nearly incompressible PDMS wrapping around the particle
+    develops hourglass zig-zags that tangle its fine cells at >= 400 m/s (docs/impact.md).
     The particle mesh is the impact's (``divisions`` across D_p), the membrane is graded from the
     particle's element size at its front face near the axis."""
     vb = _check_velocity(ball_velocity)
@@ -84,21 +90,33 @@ def launch_model(ball_velocity, *, diameter=16.4e-6, divisions=60, material="tab
     pad = membrane_mesh(h, radius=membrane_radius, thickness=membrane_thickness,
                         fine_width=fine_width_factor * D, fine_depth=0.25 * D, growth=membrane_growth,
                         max_size=membrane_max_size, max_depth_size=membrane_max_depth_size)
+    # the second contact pass's slaves: the front face away from the axis, where the membrane wraps
+    # around the particle's side (on the axis the particle's pole against the face is the first
+    # pass's; a second pass there puts the point force of an axis node on the pole element)
+    front = pad.surface
+    pad.info["surfaces"]["front_wrap"] = front[pad.nodes[front, 0] >= 0.25 * D]
     mass = ball_density * 4.0 / 3.0 * math.pi * ball_radius ** 3
     ball = RigidBall("ball", ball_radius, mass, membrane_thickness + ball_radius + gap_factor * h, -vb)
     bodies = [Body("particle", particle, mat, temperature=temperature),
-              Body("membrane", pad, mem, temperature=temperature), ball]
+              Body("membrane", pad, mem, temperature=temperature,
+                   hourglass=HourglassControl(*membrane_hourglass) if isinstance(membrane_hourglass, (list, tuple))
+                   else HourglassControl(float(membrane_hourglass))), ball]
     contacts = [ContactSpec("particle", "membrane", friction=friction, kappa=kappa, normal_sign=-1.0, nearest=True,
                             damping=contact_damping),
                 ContactSpec("membrane", "ball", friction=ball_friction, kappa=kappa, slave_surface="back",
-                            damping=contact_damping)]
+                            damping=contact_damping),
+                # second pass: the membrane's front-face nodes against the particle's surface (the
+                # membrane wraps around the particle; one pass would let its nodes pass through), off
+                # the axis (above); frictionless: the friction (and its heat) is the first pass's
+                ContactSpec("membrane", "particle", friction=0.0, kappa=kappa, normal_sign=-1.0, nearest=True,
+                            damping=contact_damping, slave_surface="front_wrap")]
     config = {"model": "launch", "ball_velocity": vb, "diameter": D, "divisions": divisions,
               "material": _spec(material), "membrane": {"mu": mem.mu, "kappa": mem.kappa, "lambda_L": mem.lambda_L,
                                                         "rho": mem.rho, "form": mem.form},
               "membrane_radius": membrane_radius, "membrane_thickness": membrane_thickness,
               "ball_radius": ball_radius, "ball_density": ball_density, "ball_mass_kg": mass, "friction": friction,
               "ball_friction": ball_friction, "contact_damping": contact_damping, "temperature": temperature, "fine_width_factor": fine_width_factor,
-              "membrane_growth": membrane_growth, "membrane_max_size": membrane_max_size, "membrane_max_depth_size": membrane_max_depth_size, "kappa": kappa, "dt_safety": dt_safety,
+              "membrane_growth": membrane_growth, "membrane_max_size": membrane_max_size, "membrane_max_depth_size": membrane_max_depth_size, "membrane_hourglass": membrane_hourglass, "kappa": kappa, "dt_safety": dt_safety,
               "history_every": history_every, "gap_factor": gap_factor}
     return Simulation(bodies, contacts, hourglass=hourglass or HourglassControl(), dt_safety=dt_safety,
                       history_every=history_every, config=config)
@@ -109,8 +127,8 @@ class LaunchMonitor:
     """Stop a launch once the particle has left the membrane for ``separated_for_s`` (30 ns) and its
     centre-of-mass velocity changed by less than ``settle_fraction`` (0.5 %) over that time, having
     reached at least ``min_fraction`` of the ball velocity (a contact that flickers while the wave
-    front arrives is not a launch), with the membrane's front face on the axis falling behind it
-    (moving slower than the particle, so it cannot catch up)."""
+    front arrives is not a launch), with the membrane's front face under the particle falling behind it
+    (its mean velocity under the particle slower than the particle's, so it cannot catch up)."""
 
     separated_for_s: float = 30e-9
     settle_fraction: float = 0.005
@@ -122,12 +140,23 @@ class LaunchMonitor:
     _since: float | None = field(default=None, repr=False)
     _v_since: float | None = field(default=None, repr=False)
 
+    @staticmethod
+    def _face_velocity(sim):
+        face = sim.contacts[0].master
+        blk = sim.blocks[sim.body_index("particle")]
+        radius = float(sim.x[blk.n0:blk.n1, 0].max())
+        near = face[sim.x[face, 0] <= radius]
+        if near.size == 0:
+            near = face[:1]
+        m = sim.mass[near]
+        return float(np.sum(m * sim.v_full[near, 1]) / np.sum(m))
+
     def __call__(self, sim) -> bool:
         h = sim.history
         t = h["time_s"][-1]
         if self.t_ball is None and h["contact1_normal_force_N"][-1] > 0:
             self.t_ball = t
-        fp = h["contact0_normal_force_N"][-1]
+        fp = h["contact0_normal_force_N"][-1] + h["contact2_normal_force_N"][-1]
         vz = h["particle_vcm_z_m_per_s"][-1]
         if fp > 0:
             if self.t_accel is None:
@@ -136,8 +165,9 @@ class LaunchMonitor:
             self._since = None
             return False
         vb = abs(h["ball_vcm_z_m_per_s"][0])
-        # the membrane's front face on the axis must fall behind the particle (no catching up)
-        vf = sim.v_full[sim.contacts[0].master[0], 1]
+        # the membrane's front face under the particle must fall behind it (no catching up): its
+        # mass-weighted axial velocity over r < D_p/2 (single nodes there ring after separation)
+        vf = self._face_velocity(sim)
         if self.t_accel is None or vz >= 0 or -vz < self.min_fraction * vb or vf < vz:
             self._since = None
             return False
@@ -190,7 +220,7 @@ def launch_summary(sim, monitor=None) -> dict:
     t_ac = float(t[moving[0]]) if moving.size and monitor is not None and monitor.t_accel is not None else None
     i_sep = int(np.searchsorted(t, t_sep)) if t_sep is not None else len(t) - 1
     i_sep = min(i_sep, len(t) - 1)
-    pair = sim.contacts[0]
+    particle_pairs = (sim.contacts[0], sim.contacts[2])   # both passes of the particle-membrane contact
     out = {"ball_velocity_m_per_s": float(sim.config["ball_velocity"]),
            "terminal_velocity_m_per_s": float(-vz[-1]),
            "separated": bool(monitor is not None and monitor.settled_at_s is not None),
@@ -208,7 +238,7 @@ def launch_summary(sim, monitor=None) -> dict:
            # what the free flight could relax before the impact (docs/impact.md "Launch")
            "internal_kinetic_J": float(h["particle_KE_J"][-1] - 0.5 * float(sim.mass[blk.n0:blk.n1].sum()) * vz[-1] ** 2),
            "plastic_dissipation_J": float(sim.plastic_work[sl].sum()),
-           "frictional_dissipation_J": float(pair.friction_acc[0]),
+           "frictional_dissipation_J": float(sum(p.friction_acc[0] for p in particle_pairs)),
            "peak_acceleration_m_per_s2": float(acc.max()), "peak_acceleration_g": float(acc.max() / 9.8),
            "end_time_s": float(t[-1]), "steps": int(sim.step_count),
            "max_abs_energy_balance_error": float(np.max(np.abs(h["energy_balance_error"]))),

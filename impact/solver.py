@@ -65,13 +65,16 @@ class HourglassWarning(UserWarning):
 
 @dataclass
 class Body:
-    """A deformable body: mesh, material, initial velocity (v_r, v_z) in m/s and temperature K."""
+    """A deformable body: mesh, material, initial velocity (v_r, v_z) in m/s and temperature K;
+    ``hourglass``: this body's :class:`HourglassControl` instead of the simulation's (the soft,
+    nearly incompressible launch membrane needs more than the particle)."""
 
     name: str
     mesh: Mesh
     material: object
     velocity: tuple = (0.0, 0.0)
     temperature: float = 293.0
+    hourglass: object = None
 
 
 class _RigidMaterial:
@@ -296,8 +299,14 @@ class Simulation:
                                  f"needs a positive specific heat cp (J/(kg K)) for frictional heating, got {cp!r}")
             self.cp[sl] = cp
         bb = np.sum(self.B0 ** 2, axis=(1, 2))
-        self.hg_k = self.hourglass.stiffness * self.modulus * self.V0 * bb
-        self.hg_c = self.hourglass.viscous * self.rho0 * self.wave_speed * self.V0 * np.sqrt(bb)
+        alpha_s = np.full(self.n_elem, self.hourglass.stiffness)
+        alpha_v = np.full(self.n_elem, self.hourglass.viscous)
+        for blk in self.blocks:
+            hg = getattr(blk.body, "hourglass", None)
+            if hg is not None:
+                alpha_s[blk.e0:blk.e1], alpha_v[blk.e0:blk.e1] = hg.stiffness, hg.viscous
+        self.hg_k = alpha_s * self.modulus * self.V0 * bb
+        self.hg_c = alpha_v * self.rho0 * self.wave_speed * self.V0 * np.sqrt(bb)
         self.elem_mass = self.rho0 * self.V0
         self.mass = np.zeros(self.n_nodes)
         np.add.at(self.mass, self.conn, (0.25 * self.elem_mass)[:, None])

@@ -148,6 +148,21 @@ def test_terminal_velocity_converges_with_the_mesh():
     assert abs(v[2] - v[1]) < 0.02 * v[2]
 
 
+def test_far_boundaries_do_not_reach_the_particle():
+    """The membrane's radial edge is far enough: a pad of radius 300 µm instead of the Table 1
+    500 µm gives the same launch (the waves reflected at its edge arrive after the particle has
+    left: (300 + 300) µm at <= 600 m/s > 1 µs), so the 500 µm pad has margin."""
+    out = {}
+    for radius in (300e-6, 500e-6):
+        sim = launch_model(150.0, divisions=12, membrane_radius=radius)
+        s = launch_summary(sim, run_launch(sim))
+        out[radius] = s
+        assert s["end_time_s"] < 600e-6 / 600.0
+    a, b = out[300e-6], out[500e-6]
+    # 0.3 % measured: the graded cells outside the fine region differ with the radius
+    assert a["terminal_velocity_m_per_s"] == pytest.approx(b["terminal_velocity_m_per_s"], rel=6e-3)
+
+
 def test_find_ball_velocity_reaches_the_target():
     vb, s, _ = find_ball_velocity(180.0, divisions=12, tol=0.005)
     assert s["terminal_velocity_m_per_s"] == pytest.approx(180.0, rel=0.005)
@@ -193,6 +208,7 @@ def test_unreachable_terminal_velocity_is_a_clear_error():
         find_ball_velocity(1500.0, divisions=12, bracket=(0.1, 0.2))
 
 
+@pytest.mark.filterwarnings("ignore::impact.solver.EnergyBalanceWarning")
 def test_membrane_inversion_names_body_and_element():
     with pytest.raises(MeshInversionError, match=r"element \d+ \(body 'membrane', local element \d+\)"):
         run_launch(launch_model(3000.0, divisions=12), 50.0)
@@ -218,8 +234,11 @@ def test_bcp_impact_launch_compare_sphere(tmp_path):
     from bcp_cli import main
     out = tmp_path / "li"
     assert main(["impact", "--launch", "--compare-sphere", "--velocity", "200", "--mesh-divisions", "12",
-                 "--no-vtk", "--no-progress", "--out", str(out)]) == 0
+                 "--adhesion", "table3", "--no-vtk", "--no-progress", "--out", str(out)]) == 0
     s = json.loads((out / "summary.json").read_text())
+    # the paper's whole sequence: launch -> flight -> impact with the cohesive zone -> an outcome
+    assert s["impact"]["outcome"] in ("bonded", "rebound") and s["sphere"]["outcome"] in ("bonded", "rebound")
+    assert "cohesive_dissipation_J" in s["impact"]
     assert s["launch"]["terminal_velocity_m_per_s"] == pytest.approx(200.0, rel=0.005)
     assert s["impact"]["impact_velocity_m_per_s"] == pytest.approx(s["launch"]["terminal_velocity_m_per_s"], rel=1e-9)
     assert s["sphere"]["impact_velocity_m_per_s"] == pytest.approx(s["impact"]["impact_velocity_m_per_s"], rel=1e-9)
