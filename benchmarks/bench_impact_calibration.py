@@ -96,9 +96,9 @@ def main():
                          "note": "synthetic targets from the same FE model that is fitted"},
               "commit": subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                                        cwd=Path(__file__).parent).stdout.strip(),
-              "impact_worktree_modified": bool(subprocess.run(["git", "status", "--porcelain", "impact"],
+              "impact_worktree_modified": bool(subprocess.run(["git", "status", "--porcelain", "--", "impact"],
                                                               capture_output=True, text=True,
-                                                              cwd=Path(__file__).parent).stdout.strip()),
+                                                              cwd=Path(__file__).resolve().parents[1]).stdout.strip()),
               "load_average": os.getloadavg()}
     ex = process_pool(args.workers) if args.workers > 1 else None
     try:
