@@ -32,7 +32,7 @@ from bcpmat.params import MaterialParameters
 from fits.objective import curve_residual, nmad, rmse, set_score
 from fits.simulate import SimulationError, simulate_curve
 
-__all__ = ["Calibration", "FitResult", "CalibrationError", "default_bounds", "evaluate"]
+__all__ = ["Calibration", "FitResult", "CalibrationError", "default_bounds", "evaluate", "parameter_warnings"]
 
 #: residual given to the optimiser for a curve the model cannot run (locking, ...): large, finite
 FAIL_RESIDUAL = 10.0
@@ -326,6 +326,14 @@ class Calibration:
 
 
 def _warnings(mres, errors) -> list[str]:
+    return parameter_warnings(mres, "curves") + [f"curve {tid}: the model failed at the optimum: {msg}"
+                                                 for tid, msg in errors.items()]
+
+
+def parameter_warnings(mres, data: str = "curves") -> list[str]:
+    """What a user must know about fitted parameters (an lmfit ``MinimizerResult``): a parameter at
+    (within 1e-3 of the range of) a bound, one without a standard error (singular Jacobian), pairs
+    correlated above 0.95.  ``data`` names what was fitted, for the messages."""
     out = []
     for name, p in mres.params.items():
         if not p.vary:
@@ -335,8 +343,8 @@ def _warnings(mres, errors) -> list[str]:
             which = "lower" if p.value - p.min < 1e-3 * span else "upper"
             out.append(f"parameter {name} = {p.value:.6g} is at its {which} bound [{p.min:.4g}, {p.max:.4g}]: "
                        "the data push it out of range (missing physics, or widen the bound)")
-        if p.stderr is None and mres.method in ("least_squares", "leastsq"):
-            out.append(f"parameter {name}: no standard error (singular Jacobian: not identifiable from these curves)")
+        if (p.stderr is None or not np.isfinite(p.stderr)) and mres.method in ("least_squares", "leastsq"):
+            out.append(f"parameter {name}: no standard error (singular Jacobian: not identifiable from these {data})")
     seen = set()
     for name, p in mres.params.items():
         for other, v in (p.correl or {}).items():
@@ -344,6 +352,4 @@ def _warnings(mres, errors) -> list[str]:
             if abs(v) > 0.95 and key not in seen:
                 seen.add(key)
                 out.append(f"parameters {key[0]} and {key[1]} are correlated ({v:+.3f}): the data hardly separate them")
-    for tid, msg in errors.items():
-        out.append(f"curve {tid}: the model failed at the optimum: {msg}")
     return out

@@ -53,7 +53,7 @@ from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters, ParameterError
 from bcpmat.pool import process_pool
 from fits.adhesion import SearchSettings
-from fits.calibrate import FAIL_RESIDUAL, Calibration, CalibrationError, default_bounds, evaluate
+from fits.calibrate import FAIL_RESIDUAL, Calibration, CalibrationError, default_bounds, evaluate, parameter_warnings
 from fits.impact_testset import ImpactTarget, ImpactTestSet
 from fits.objective import curve_residual, nmad
 
@@ -638,7 +638,7 @@ class ImpactCalibration:
         curve_res = None
         if self.curve_cal is not None:
             curve_res = self.curve_cal.summarise(params, mres, elapsed)
-        warnings = _warnings(mres) + [f"experiment {tid}: the model failed during the fit: {msg}"
+        warnings = parameter_warnings(mres, "targets") + [f"experiment {tid}: the model failed during the fit: {msg}"
                                       for tid, msg in self.failures.items()]
         if curve_res is not None:
             warnings += [w for w in curve_res.warnings if w.startswith("curve ")]
@@ -675,28 +675,6 @@ def _set_stderr(mres, cov):
     tcov = grad @ cov @ grad.T
     for i, t in enumerate(tied):
         mres.params[t].stderr = float(np.sqrt(max(tcov[i, i], 0.0)))
-
-
-def _warnings(mres) -> list[str]:
-    """Parameters at a bound, without a standard error, or correlated above 0.95 (the rules of
-    ``fits.calibrate``'s report)."""
-    out = []
-    for name, p in mres.params.items():
-        if not p.vary:
-            continue
-        span = p.max - p.min
-        if np.isfinite(span) and min(p.value - p.min, p.max - p.value) < 1e-3 * span:
-            out.append(f"parameter {name} = {p.value:.6g} is at a bound [{p.min:.4g}, {p.max:.4g}]")
-        if p.stderr is None or not np.isfinite(p.stderr):
-            out.append(f"parameter {name}: no standard error (not identifiable from these targets)")
-    seen = set()
-    for name, p in mres.params.items():
-        for other, v in (p.correl or {}).items():
-            key = tuple(sorted((name, other)))
-            if abs(v) > 0.95 and key not in seen:
-                seen.add(key)
-                out.append(f"parameters {key[0]} and {key[1]} are correlated ({v:+.3f}): the targets hardly separate them")
-    return out
 
 
 # ----------------------------------------------------------------------------- studies
