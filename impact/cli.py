@@ -140,7 +140,8 @@ def register_launch(subparsers) -> argparse.ArgumentParser:
     return p
 
 
-def _check_launch_args(args):
+def _check_model_args(args):
+    """The checks ``bcp impact`` and ``bcp launch`` share (one-line errors naming the option)."""
     import math  # noqa: PLC0415
     for name in ("velocity", "ball_velocity"):
         v = getattr(args, name, None)
@@ -160,7 +161,7 @@ def run_launch_cli(args) -> int:
 
     from .launch_runs import run_launch_case  # noqa: PLC0415
 
-    _check_launch_args(args)
+    _check_model_args(args)
     if not (0 < args.tolerance < 0.5):
         raise InputError(f"--tolerance must be in (0, 0.5), got {args.tolerance}")
     if not (args.max_time_ns > 0):
@@ -301,24 +302,16 @@ def run_impact(args) -> int:
     """Handler of ``bcp impact``."""
     from pathlib import Path  # noqa: PLC0415
 
-    import numpy as np  # noqa: PLC0415
 
     from .models import make_adhesion  # noqa: PLC0415
     from .runs import run_impact_case  # noqa: PLC0415
     from .solver import HourglassControl  # noqa: PLC0415
 
-    if not (args.velocity > 0 and np.isfinite(args.velocity)):
-        raise InputError(f"--velocity must be positive, got {args.velocity}")
-    if not (args.diameter_um > 0):
-        raise InputError(f"--diameter-um must be positive, got {args.diameter_um}")
+    _check_model_args(args)
     if args.time_ns is not None and not (args.time_ns > 0):
         raise InputError(f"--time-ns must be positive, got {args.time_ns}")
     if not (args.max_time_ns > 0):
         raise InputError(f"--max-time-ns must be positive, got {args.max_time_ns}")
-    if args.mesh_divisions < 8:
-        raise InputError(f"--mesh-divisions must be >= 8, got {args.mesh_divisions}")
-    if args.friction < 0:
-        raise InputError(f"--friction must be >= 0, got {args.friction}")
     adhesion = None
     if args.adhesion is not None:
         if not Path(args.adhesion).exists() and args.adhesion != "table3":

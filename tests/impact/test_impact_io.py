@@ -135,7 +135,7 @@ def test_cli_run_and_resume(tmp_path, capsys):
 def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     from bcp_cli import main
     rc = main(["impact", "--velocity", "-3", "--out", str(tmp_path)])
-    assert rc == 1 and "--velocity must be positive" in capsys.readouterr().err
+    assert rc == 1 and "--velocity must be a positive number of m/s" in capsys.readouterr().err
     rc = main(["impact", "--velocity", "300", "--material", "nope.json", "--out", str(tmp_path)])
     assert rc == 1 and "not found" in capsys.readouterr().err
 
