@@ -90,7 +90,9 @@ def main(argv=None):
             print(f"== launch to {v:g} m/s at D_p/{args.divisions}", flush=True)
             t0 = time.perf_counter()
             try:
-                s = _launch(v, args.divisions)
+                # first guess of the ball velocity from the measured ratios (V_b / v_t = 0.67 at
+                # 300 m/s, 0.58 at 570 m/s; the default 2/3 at 500 m/s met a pole-element inversion)
+                s = _launch(v, args.divisions, guess=0.6 * v if v >= 400 else None)
             except Exception as exc:  # noqa: BLE001 - a study records what stops it
                 res.setdefault("launch", {})[key] = {"error": f"{type(exc).__name__}: {' '.join(str(exc).split())[:300]}"}
                 _save(res)

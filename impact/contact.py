@@ -76,6 +76,7 @@ class ContactPair:
     normal_sign: float = 1.0
     nearest: bool = False         #: search the nearest master segment (a master that folds back)
     damping: float = 0.0          #: normal contact damping, fraction of critical (module docstring)
+    search_depth: float = 1e30    #: deeper penetrations [m] are not contact (a folded master's far side)
     # per-slave state (updated in place by the kernel)
     ut: np.ndarray = field(default=None, repr=False)      # elastic tangential spring (m)
     gap: np.ndarray = field(default=None, repr=False)     # normal gap (m)
@@ -100,6 +101,8 @@ class ContactPair:
             raise InputError(f"friction coefficient must be >= 0, got {self.friction}")
         if not (0.0 < self.kappa <= 1.0):
             raise InputError(f"penalty scale kappa must be in (0, 1], got {self.kappa}")
+        if not (self.search_depth > 0):
+            raise InputError(f"contact search depth must be positive, got {self.search_depth}")
         if not (0.0 <= self.damping <= 1.0):
             raise InputError(f"contact damping must be a fraction of critical in [0, 1], got {self.damping}")
         if self.damping > 0 and self.adhesion is not None:

@@ -101,15 +101,18 @@ def launch_model(ball_velocity, *, diameter=16.4e-6, divisions=60, material="tab
               Body("membrane", pad, mem, temperature=temperature,
                    hourglass=HourglassControl(*membrane_hourglass) if isinstance(membrane_hourglass, (list, tuple))
                    else HourglassControl(float(membrane_hourglass))), ball]
+    # a slave "behind" its nearest master segment by more than a quarter element is on the far
+    # side of a fold of the wrapping membrane, not in contact (it would be thrown through)
+    depth = 0.25 * h
     contacts = [ContactSpec("particle", "membrane", friction=friction, kappa=kappa, normal_sign=-1.0, nearest=True,
-                            damping=contact_damping),
+                            damping=contact_damping, search_depth=depth),
                 ContactSpec("membrane", "ball", friction=ball_friction, kappa=kappa, slave_surface="back",
                             damping=contact_damping),
                 # second pass: the membrane's front-face nodes against the particle's surface (the
                 # membrane wraps around the particle; one pass would let its nodes pass through), off
                 # the axis (above); frictionless: the friction (and its heat) is the first pass's
                 ContactSpec("membrane", "particle", friction=0.0, kappa=kappa, normal_sign=-1.0, nearest=True,
-                            damping=contact_damping, slave_surface="front_wrap")]
+                            damping=contact_damping, slave_surface="front_wrap", search_depth=depth)]
     config = {"model": "launch", "ball_velocity": vb, "diameter": D, "divisions": divisions,
               "material": _spec(material), "membrane": {"mu": mem.mu, "kappa": mem.kappa, "lambda_L": mem.lambda_L,
                                                         "rho": mem.rho, "form": mem.form},

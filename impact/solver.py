@@ -126,6 +126,7 @@ class ContactSpec:
     normal_sign: float = 1.0      #: -1 when the master surface is a bottom face (outward normal -z)
     nearest: bool = False         #: search the nearest master segment (the master may fold back)
     damping: float = 0.0          #: normal contact damping, fraction of critical (impact.contact)
+    search_depth: float = 1e30    #: a slave deeper than this [m] behind its master segment is not in contact
 
 
 @dataclass
@@ -371,7 +372,7 @@ class Simulation:
             pair = ContactPair(slave, master, z_wall=spec.z_wall, friction=spec.friction,
                                kappa=spec.kappa, adhesion=spec.adhesion, velocity=spec.velocity,
                                normal_sign=float(spec.normal_sign), nearest=bool(spec.nearest),
-                               damping=float(spec.damping))
+                               damping=float(spec.damping), search_depth=float(spec.search_depth))
             pair.ball = ball
             if pair.cohesive:
                 # interface temperature of a slave node: mean of its body's elements around it
@@ -578,7 +579,7 @@ class Simulation:
                 d, _, lim, ncl = cohesive_contact_kernel(
                     self.x, self.x_prev, self.mass, pair.slave, master, pair.rigid, pair.z_wall,
                     pair.kappa, dt0, pair.friction, pair.ut, pair.gap, pair.fn, pair.ft, pair.seg,
-                    pair.tpar, self.f[3], self.heat_node, pair.heat_share, 1e30, pair.extra_state,
+                    pair.tpar, self.f[3], self.heat_node, pair.heat_share, pair.search_depth, pair.extra_state,
                     pair.adhesion_params, pair.temperature_map @ self.theta,
                     tributary_areas(self.x, pair.slave), dt, self.t, pair.normal_sign, pair.nearest)
                 dt_coh = min(dt_coh, lim)
@@ -588,7 +589,7 @@ class Simulation:
                 d, _ = contact_kernel(self.x, self.x_prev, self.mass, pair.slave, master,
                                       pair.rigid, pair.z_wall, pair.kappa, dt0, pair.friction,
                                       pair.ut, pair.gap, pair.fn, pair.ft, pair.seg, pair.tpar,
-                                      self.f[3], self.heat_node, pair.heat_share, 1e30, pair.normal_sign,
+                                      self.f[3], self.heat_node, pair.heat_share, pair.search_depth, pair.normal_sign,
                                       pair.nearest, pair.damping)
             self.friction_work += d
             pair.friction_acc[0] += d
