@@ -103,10 +103,12 @@ def _run_fit(args) -> int:
 def _register_diagnose(subparsers) -> None:
     p = subparsers.add_parser(
         "diagnose", help="model-gap diagnostics: where the model fails and which physical effect is missing",
-        description="Rank the catalogue of physical effects not yet in the model by a score test from one "
-        "baseline fit, refit the top candidates, confirm them on held-out tests and give a verdict "
-        "(missing_effect / adequate / unexplained). Writes DIR/diagnosis.json, DIR/report.md and the "
-        "residual-atlas figures. See docs/diagnostics.md and docs/tutorial_diagnostics.md.",
+        description="Learn the noise of the data (specimen scatter, correlated and white error), rank the "
+        "catalogue of physical effects not yet in the model by a score test from one baseline fit, test for "
+        "misfit consistent across conditions, calibrate every p-value by a parametric bootstrap, refit the "
+        "top candidates, confirm them on held-out tests and give a verdict (missing_effect / adequate / "
+        "unexplained / insufficient_data). Writes DIR/diagnosis.json, DIR/report.md and the residual-atlas "
+        "figures. See docs/diagnostics.md and docs/tutorial_diagnostics.md.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("testset", metavar="TESTSET", help="test-set folder (tests.csv + curve files)")
     p.add_argument("--model", required=True, metavar="PARAMS.json", help="fitted model parameters")
@@ -115,8 +117,9 @@ def _register_diagnose(subparsers) -> None:
                    help="refit with this effect (repeatable, in order) and show the error waterfall")
     p.add_argument("--auto", action="store_true", help="greedy forward selection until nothing passes")
     p.add_argument("--free", nargs="+", default=None, metavar="NAME",
-                   help="baseline free parameters (default: mu_I tau_hat m mu_N lambda_L_N, + q with two or "
-                        "more temperatures, + f1 f2 when yield evolution is on, + active effects' parameters)")
+                   help="baseline free parameters (default: mu_I tau_hat m mu_N lambda_L_N, + q when q != 0 with two "
+                        "or more temperatures, + f1 f2 e1 e2 when yield evolution is on, + active effects' parameters; "
+                        "a base effect at its null - q = 0, beta = 0, f1 = f2 = 1 - is tested as a candidate instead)")
     p.add_argument("--effects-file", action="append", default=[], metavar="FILE.py",
                    help="a user's effects file; its effects join the catalogue (repeatable)")
     p.add_argument("--candidates", nargs="+", default=None, metavar="EFFECT",
@@ -124,12 +127,20 @@ def _register_diagnose(subparsers) -> None:
     p.add_argument("--cv", choices=("exact", "linear"), default="exact",
                    help="cross-validation: a real refit per held-out group (exact), or one Gauss-Newton step (linear: fast, unreliable for weakly identified parameters)")
     p.add_argument("--no-refit", action="store_true", help="use --model as the baseline without refitting it")
-    p.add_argument("--n-steps", type=int, default=200, help="increments per constant-rate simulation")
+    p.add_argument("--n-steps", type=int, default=200,
+                   help="output rows of a constant-rate simulation besides the curve's points (not the accuracy: "
+                        "the simulations are error-controlled)")
     p.add_argument("--no-figures", action="store_true")
     p.set_defaults(handler=_run_diagnose)
 
 
 def _run_diagnose(args) -> int:
+    import os
+
+    # the diagnosis works on many small dense matrices: one BLAS thread each is faster than a pool
+    # fighting for shared cores (measured 10x on the 2-core machine); set before numpy is imported
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(var, "1")
     import bcpmat
     from bcpmat.params import MaterialParameters
 
@@ -144,7 +155,14 @@ def _run_diagnose(args) -> int:
                  cv_mode=args.cv, n_steps=args.n_steps, candidates=args.candidates)
     out = d.save(args.out, figures=not args.no_figures)
     print(f"verdict: {d.verdict}" + (f" (missing effect: {d.top_effect})" if d.top_effect else ""))
-    print(d.steps[0].verdict.get("evidence", ""))
+    print(d.to_dict().get("evidence", ""))
+    if d.insufficient:
+        print(f"wrote {out / 'diagnosis.json'} and {out / 'report.md'}")
+        return 0
+    st = d.steps[0]
+    print(f"noise found: {st.noise.get('text', '')}")
+    for f in st.findings:
+        print(f"finding: {f}")
     print("ranking:")
     for r in d.ranking():
         cv = r["cv_error_ratio"]

@@ -13,10 +13,13 @@ list.  Two sorts:
     from their file) unless it was registered with ``in_catalogue=False`` (the hidden-effect
     generator's alternative forms are).
 ``base``
-    an effect written with base parameters of eqs. 6-11 that have a null value in their spec:
-    ``thermal_softening`` (Taylor-Quinney heating acting through f_theta, null beta = 0) and
-    ``yield_evolution`` (eq. 7, null f1 = f2 = 1 so that f_eps = 1; e1, e2 are then unidentified and
-    are held at test values for the score test, and freed in the refit).
+    an effect written with base parameters of eqs. 6-11 that have a null value:
+    ``thermal_softening`` (Taylor-Quinney heating acting through f_theta, null beta = 0),
+    ``temperature_dependent_flow`` (eq. 9, null q = 0) and ``yield_evolution`` (eq. 7, null
+    f1 = f2 = 1 so that f_eps = 1; e1, e2 are then unidentified and are held at test values for the
+    score test, and freed in the refit).  A user whose model has one of them at its null is asked
+    whether the data need it, like any other effect: the default baseline does not quietly free it
+    (``core.default_free``).
 
 "Not yet in the model" = every switch parameter at its null in the user's parameters (a hook
 effect absent from ``params.effects`` is at its null).
@@ -29,7 +32,7 @@ from dataclasses import dataclass, field
 from bcpmat.errors import UnknownNameError
 from bcpmat.params import BASE_PARAMETERS, MaterialParameters, ParameterSpec
 
-__all__ = ["CatalogueEntry", "catalogue", "get_entry", "BASE_ENTRIES"]
+__all__ = ["CatalogueEntry", "catalogue", "get_entry", "BASE_ENTRIES", "DATA_REQUIREMENTS", "missing_data"]
 
 
 def _scored(spec: ParameterSpec) -> ParameterSpec:
@@ -105,6 +108,10 @@ def _hook_entries() -> list[CatalogueEntry]:
 
 
 _BASE_SPEC = {s.name: s for s in BASE_PARAMETERS}
+# q (eq. 9) is an ordinary base parameter in bcpmat.params (no null there: the model itself is
+# defined for any q); as the switch of the temperature dependence of flow its null is 0 and a
+# typical magnitude is the paper's -0.62 (Table 2), two-sided within its calibration range.
+_BASE_SPEC["q"] = dataclasses.replace(_BASE_SPEC["q"], null=0.0, typical=-0.62)
 
 
 def _nuisance(name: str, test_value: float) -> tuple[float, float, float]:
@@ -123,6 +130,15 @@ BASE_ENTRIES = (
         identifiable_from="adiabatic (Hopkinson or intermediate-rate) tests to large strain together with "
                           "isothermal quasi-static tests; q needs two or more temperatures or a known value"),
     CatalogueEntry(
+        "temperature_dependent_flow", "base",
+        (_scored(_BASE_SPEC["q"]),),
+        doc="Temperature dependence of the flow resistance (eq. 9): f_theta = 1 + q (theta - theta0)/theta0; "
+            "q < 0 softens the flow resistance of glassy polymers above room temperature (Bergström 2015; "
+            "Richeton et al. 2006). Null q = 0 (no temperature dependence): then Taylor-Quinney heating "
+            "(thermal_softening) is invisible too.",
+        identifiable_from="flow stresses at two or more temperatures, or adiabatic (Hopkinson) tests to large "
+                          "strain with heating (beta > 0) together with isothermal ones"),
+    CatalogueEntry(
         "yield_evolution", "base",
         (_scored(_BASE_SPEC["f1"]), _scored(_BASE_SPEC["f2"])),
         doc="Evolution of the flow resistance with plastic strain (eq. 7): f_eps = sum_i [f_i + (1 - f_i) "
@@ -134,6 +150,45 @@ BASE_ENTRIES = (
                           "or a post-yield slope that the network hardening (eq. 4) cannot supply",
         nuisance={"e1": _nuisance("e1", 0.1), "e2": _nuisance("e2", 1.0)}),
 )
+
+
+def _modes(ts):
+    return {c.mode for c in ts}
+
+
+def _temperatures(ts):
+    return {round(c.temperature_K, 1) for c in ts}
+
+
+def _adiabatic(ts):
+    from fits.simulate import thermal_of
+
+    return any(thermal_of(c) for c in ts)
+
+
+#: what a test set must contain before an effect can be *named*, whatever its numerical
+#: noncentrality: the mechanism's own evidence (design principle 1, ``DIAGNOSTICS.md``).  Without it
+#: another mechanism can produce the same signature (in compression alone a pressure-dependent flow
+#: resistance is a stress-dependent one: on a development trial it was named for a kinematic back
+#: stress).  {effect: (predicate on the test set, what is missing)}
+DATA_REQUIREMENTS = {
+    "pressure_dependent_flow": (lambda ts: len(_modes(ts)) >= 2,
+                                "two stress states (tension and compression at one rate, or superposed pressure)"),
+    "temperature_dependent_flow": (lambda ts: len(_temperatures(ts)) >= 2 or _adiabatic(ts),
+                                   "two or more temperatures, or adiabatic tests"),
+    "network_temperature": (lambda ts: len(_temperatures(ts)) >= 2 or _adiabatic(ts),
+                            "two or more temperatures, or adiabatic tests"),
+    "thermal_softening": (_adiabatic, "adiabatic tests (Hopkinson or intermediate rates)"),
+    "partial_adiabatic": (_adiabatic, "adiabatic tests"),
+}
+
+
+def missing_data(entry: "CatalogueEntry", testset) -> str:
+    """What ``testset`` lacks to name ``entry`` (``DATA_REQUIREMENTS``), or '' when nothing is missing."""
+    req = DATA_REQUIREMENTS.get(entry.name)
+    if req is None or req[0](list(testset)):
+        return ""
+    return req[1]
 
 
 def catalogue() -> list[CatalogueEntry]:

@@ -31,6 +31,11 @@ from fits.objective import nmad, set_score
 __all__ = ["fit_model", "evaluate_model", "cv_nmad", "cv_groups"]
 
 
+def _steps(P):
+    """The problem's increments for the calibration (its default when the problem has none)."""
+    return {} if P.n_steps is None else {"n_steps": P.n_steps}
+
+
 def evaluate_model(P: Problem, name: str, params: MaterialParameters, free, bounds=None, fit_info=None) -> ModelEval:
     """Predictions, residual and Jacobian of ``params`` on the problem; raises
     :class:`~fits.diagnostics.problem.DiagnosisError` naming the curve when the model cannot run on one."""
@@ -52,11 +57,14 @@ def _bounds_of(params, free, extra=None):
 def fit_model(P: Problem, name: str, start: MaterialParameters, free, bounds=None, max_nfev: int = 40) -> ModelEval:
     """Fit ``free`` of ``start`` to the problem's test set; returns the evaluated model."""
     b = _bounds_of(start, free, bounds)
-    cal = Calibration(P.testset, start, free, bounds=b, n_steps=P.n_steps)
+    cal = Calibration(P.testset, start, free, bounds=b, **_steps(P))
     res = cal.fit(method="least_squares", max_nfev=max_nfev)
     # 'no standard error' only says the (deliberately short) optimisation did not estimate a covariance
     warn = [w for w in res.warnings if "no standard error" not in w]
-    info = {"nfev": res.nfev, "warnings": warn, "set_nmad_fit": res.set_nmad}
+    mres = res.minimizer_result
+    info = {"nfev": res.nfev, "warnings": warn, "set_nmad_fit": res.set_nmad,
+            "success": bool(getattr(mres, "success", True)), "message": str(getattr(mres, "message", "")),
+            "objective": float(getattr(mres, "chisqr", float("nan")))}
     return evaluate_model(P, name, res.params, free, b, info)
 
 
@@ -80,7 +88,7 @@ def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max
                 continue
             sub = TestSet("cv", None, train)
             b = _bounds_of(M.params, M.free)
-            res = Calibration(sub, M.params, M.free, bounds=b, n_steps=P.n_steps).fit("least_squares", max_nfev=max_nfev)
+            res = Calibration(sub, M.params, M.free, bounds=b, **_steps(P)).fit("least_squares", max_nfev=max_nfev)
             pred, errs = P.simulate(res.params)
             for k in ids:
                 sl = P.slices[k]

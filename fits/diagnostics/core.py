@@ -1,4 +1,18 @@
-"""``diagnose``: where the model fails, which effect is missing, add it and watch the error fall."""
+"""``diagnose``: where the model fails, which effect is missing, add it and watch the error fall.
+
+The steps of one diagnosis (docs/diagnostics.md):
+
+1. can these data be judged at all (``check_data``)?  A single curve, curves whose strain ranges do
+   not overlap, a declared replicate group with one curve: verdict ``insufficient_data`` naming why;
+2. the baseline fit (``confirm.fit_model``); a model that cannot run, or a fit that did not converge
+   (it stopped at its evaluation limit and one more Gauss-Newton step would still lower its
+   objective by more than ``baseline_gn_gain_max``): ``insufficient_data``;
+3. one ranking round (``ranking.analyse``): the noise model learned from the residuals, the
+   lack-of-fit test, a score test per catalogue candidate, all calibrated by a parametric bootstrap;
+4. refits of the top candidates, their likelihood-ratio tests and held-out errors (``confirm``);
+5. the verdict (``verdict.decide``) and the findings: baseline parameters the data moved far from the
+   user's values, and the values a confirmed effect needs.
+"""
 from __future__ import annotations
 
 import math
@@ -7,29 +21,32 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters
-import sys as _sys
-
 from fits.diagnostics.catalogue import catalogue as _catalogue, get_entry as _get_entry
 from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model
-from fits.diagnostics.problem import Problem
-from fits.diagnostics.ranking import lof_test, score_candidates
-from fits.diagnostics.verdict import decide, load_thresholds
+from fits.diagnostics.noise import orthonormal_span
+from fits.diagnostics.problem import DiagnosisError, Problem
+from fits.diagnostics.ranking import analyse
+from fits.diagnostics.verdict import decide, insufficient, load_thresholds
 from fits.simulate import thermal_of
 
-__all__ = ["diagnose", "Diagnosis", "default_free", "Step"]
+__all__ = ["diagnose", "Diagnosis", "default_free", "Step", "check_data"]
 
 
 def default_free(params: MaterialParameters, testset) -> list[str]:
     """Default baseline free parameters: mu_I, tau_hat, m (eqs. 5-6), mu_N, lambda_L_N (eq. 4);
-    q (eq. 9) when the set has two or more temperatures or adiabatic tests with beta > 0; f1, f2
-    (eq. 7) when yield evolution is in the model; every parameter of hook effects already in it."""
+    q (eq. 9) when it is in the model (q != 0) and the set has two or more temperatures or adiabatic
+    tests with beta > 0; f1, f2, e1, e2 (eq. 7) when yield evolution is in the model (f1, f2 not both
+    1); every parameter of hook effects already in it.  A base-model effect at its null (q = 0,
+    beta = 0, f1 = f2 = 1) is *not* freed: it is a candidate the diagnosis tests and names."""
     free = ["mu_I", "tau_hat", "m", "mu_N", "lambda_L_N"]
     temps = {round(c.temperature_K, 1) for c in testset}
-    if len(temps) >= 2 or (params.values["beta"] > 0 and any(thermal_of(c) for c in testset)):
+    heated = params.values["beta"] > 0 and any(thermal_of(c) for c in testset)
+    if _get_entry("temperature_dependent_flow").is_active(params) and (len(temps) >= 2 or heated):
         free.append("q")
     if _get_entry("yield_evolution").is_active(params):
-        free += ["f1", "f2"]
+        free += ["f1", "f2", "e1", "e2"]
     for e in params.effects:
         ent = next((x for x in _catalogue() if x.name == e["name"]), None)
         if ent is not None and ent.is_active(params):
@@ -37,9 +54,47 @@ def default_free(params: MaterialParameters, testset) -> list[str]:
     return free
 
 
+def check_data(testset, th: dict) -> list[str]:
+    """Why these data cannot be judged (empty list: they can): fewer than two curves with positive
+    weight; no two curves whose strain ranges overlap by ``min_overlap_strain`` with three points of
+    each inside; a declared replicate group with a single curve."""
+    reasons = []
+    used = []
+    for c in testset:
+        pw = c.point_weight if c.point_weight is not None else np.ones(c.true_strain.size)
+        ok = pw > 0
+        if c.weight > 0 and ok.any():
+            used.append((c, np.asarray(c.true_strain, float)[ok]))
+    if len(used) < 2:
+        reasons.append(f"{len(used)} curve(s) with positive weight: the diagnosis compares curves with each other "
+                       "(misfit is what is consistent across conditions, noise what is not) and needs at least two")
+    else:
+        need = float(th["min_overlap_strain"])
+        ok = False
+        for i in range(len(used)):
+            for j in range(i + 1, len(used)):
+                a, b = used[i][1], used[j][1]
+                lo, hi = max(a.min(), b.min()), min(a.max(), b.max())
+                if hi - lo >= need and np.sum((a >= lo) & (a <= hi)) >= 3 and np.sum((b >= lo) & (b <= hi)) >= 3:
+                    ok = True
+                    break
+            if ok:
+                break
+        if not ok:
+            rng = ", ".join(f"{c.test_id} {s.min():.3g}-{s.max():.3g}" for c, s in used)
+            reasons.append(f"no two curves overlap in strain by {need:g} or more (ranges: {rng}): without a common "
+                           "strain range a misfit cannot be told from curve-to-curve noise")
+    groups = testset.replicate_groups() if hasattr(testset, "replicate_groups") else {}
+    for g, ids in groups.items():
+        if len(ids) < 2:
+            reasons.append(f"replicate group {g!r} holds a single curve ({ids[0]}): a replicate group needs two or "
+                           "more curves at one condition (add its replicates or clear its replicate_group)")
+    return reasons
+
+
 @dataclass
 class Step:
-    """One ranking round on a model: scores, lack of fit, confirmations, verdict."""
+    """One ranking round on a model: scores, lack of fit, noise, confirmations, verdict."""
 
     model: object
     cv: dict
@@ -49,12 +104,14 @@ class Step:
     verdict: dict
     models: dict = field(default_factory=dict)   #: refitted candidate models by effect
     suggestions: list = field(default_factory=list)
+    noise: dict = field(default_factory=dict)
+    findings: list = field(default_factory=list)
 
 
 @dataclass
 class Diagnosis:
     testset: object
-    problem: Problem
+    problem: Problem | None
     thresholds: dict
     baseline: object
     steps: list
@@ -62,40 +119,53 @@ class Diagnosis:
     added_models: list
     elapsed_s: float = 0.0
     notes: list = field(default_factory=list)
+    insufficient: list = field(default_factory=list)   #: why the data cannot be judged
 
     @property
     def verdict(self) -> str:
-        return self.steps[0].verdict["verdict"]
+        return "insufficient_data" if self.insufficient else self.steps[0].verdict["verdict"]
 
     @property
     def top_effect(self):
-        return self.steps[0].verdict.get("top_effect")
+        return None if self.insufficient else self.steps[0].verdict.get("top_effect")
 
     def ranking(self, step: int = 0) -> list[dict]:
+        if not self.steps:
+            return []
         st = self.steps[step]
         out = []
         for s in st.scores:
-            d = {"effect": s.effect, "p_value": s.p_value, "p_adjusted": s.p_adjusted,
-                 "cv_error_ratio": st.confirmations.get(s.effect, {}).get("cv_error_ratio"),
-                 "identifiable": s.identifiable, "F": s.F, "rss_ratio": s.rss_ratio,
-                 "noncentrality": s.noncentrality, "psi_hat": s.psi_hat, "note": s.note or s.error}
-            out.append(d)
+            c = st.confirmations.get(s.effect, {})
+            out.append({"effect": s.effect, "p_value": s.p_value, "p_bootstrap": s.p_bootstrap, "p_chi2": s.p_chi2,
+                        "p_adjusted": s.p_adjusted, "cv_error_ratio": c.get("cv_error_ratio"),
+                        "p_refit": c.get("p_refit"), "identifiable": s.identifiable, "T": s.T,
+                        "rss_ratio": s.rss_ratio, "noncentrality": s.noncentrality, "psi_hat": s.psi_hat,
+                        "note": s.note or s.error})
         return out
 
     def to_dict(self) -> dict:
-        st0 = self.steps[0]
-        d = {
-            "format": "bcp-diagnosis/1",
+        st0 = self.steps[0] if self.steps else None
+        base = None
+        if self.baseline is not None:
+            base = {"free": self.baseline.free, "train_nmad": self.baseline.train_nmad,
+                    "cv_nmad": st0.cv["cv_nmad"] if st0 else None, "cv_groups": st0.cv["groups"] if st0 else {},
+                    "warnings": self.baseline.fit_info.get("warnings", [])}
+        v = st0.verdict if st0 else {}
+        return {
+            "format": "bcp-diagnosis/2",
             "testset": getattr(self.testset, "name", ""),
             "verdict": self.verdict,
             "top_effect": self.top_effect,
-            "evidence": st0.verdict.get("evidence"),
-            "ambiguous_with": st0.verdict.get("ambiguous_with", []),
-            "suggested_tests": st0.suggestions,
+            "evidence": ("cannot judge these data: " + "; ".join(self.insufficient)) if self.insufficient
+            else v.get("evidence"),
+            "insufficient_data": self.insufficient,
+            "ambiguous_with": v.get("ambiguous_with", []),
+            "suggested_tests": st0.suggestions if st0 else [],
+            "noise": st0.noise if st0 else {},
+            "findings": st0.findings if st0 else [],
             "ranking": self.ranking(0),
-            "lack_of_fit": st0.lof,
-            "baseline": {"free": self.baseline.free, "train_nmad": self.baseline.train_nmad, "cv_nmad": st0.cv["cv_nmad"],
-                         "cv_groups": st0.cv["groups"], "warnings": self.baseline.fit_info.get("warnings", [])},
+            "lack_of_fit": st0.lof if st0 else {},
+            "baseline": base,
             "waterfall": self.waterfall,
             "auto_steps": [{"model": s.model.name, "verdict": s.verdict["verdict"], "top_effect": s.verdict.get("top_effect"),
                             "ranking": self.ranking(i)} for i, s in enumerate(self.steps)],
@@ -103,7 +173,6 @@ class Diagnosis:
             "elapsed_s": self.elapsed_s,
             "notes": self.notes,
         }
-        return d
 
     def save(self, out, figures: bool = True):
         from fits.diagnostics.report import write_outputs
@@ -126,19 +195,14 @@ def _start_for(entry, base_params, psi_hat):
     return entry.apply(base_params, **vals)
 
 
-def whitened_rss(P, r) -> float:
-    rows = P.w > 0
-    rw = P.whiten(r)[rows]
-    return float(rw @ rw)
-
-
-def _confirmation(P, base, cvb, M, cvm, th) -> dict:
+def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
     """Refit and held-out figures of a candidate model against the baseline.
 
     ``cv_error_ratio`` (the decision figure) is the median over the held-out groups of
     (group's held-out NMAD with the effect) / (without): robust to one group whose held-out
     prediction the effect cannot make (an effect seen in a single test is unconstrained when that
-    test is left out).  ``cv_nmad_ratio`` is the plain ratio of the weighted-mean CV NMADs."""
+    test is left out).  ``cv_nmad_ratio`` is the plain ratio of the weighted-mean CV NMADs.  The
+    likelihood-ratio test is ``Analysis.lr_test`` (fitted noise, bootstrap-calibrated)."""
     ratios = []
     for label, ids in cvb["groups"].items():
         a = np.mean([cvm["per_curve"][t] for t in ids])
@@ -146,29 +210,81 @@ def _confirmation(P, base, cvb, M, cvm, th) -> dict:
         if np.isfinite(b) and b > 0:
             # a group the candidate cannot predict (its refit fails there) counts against it
             ratios.append(a / b if np.isfinite(a) else math.inf)
-    rss_b = whitened_rss(P, base.r)
-    rss_m = whitened_rss(P, M.r)
-    from scipy import stats
-    n = int(np.sum(P.w > 0))
-    k = max(M.n_params - base.n_params, 1)
-    nu = max(n - M.n_params, 1)
-    F = max(rss_b - rss_m, 0.0) / k / max(rss_m / nu, 1e-300) / float(th.get("variance_inflation", 1.0))
-    p_refit = float(stats.f.sf(F, k, nu)) if F > 0 else 1.0
-    return {"F_refit": F, "p_refit": p_refit,"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
-            "cv_error_ratio": float(np.median(ratios)) if ratios else float("nan"),
-            "cv_nmad_ratio": cvm["cv_nmad"] / cvb["cv_nmad"] if cvb["cv_nmad"] > 0 else float("nan"),
-            "group_ratios": ratios, "rss_ratio_refit": rss_m / rss_b if rss_b > 0 else 1.0,
-            "cv_per_curve": cvm["per_curve"], "n_params": M.n_params}
+    out = an.lr_test(P, M, effect)
+    out.update({"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
+                "cv_error_ratio": float(np.median(ratios)) if ratios else float("nan"),
+                "cv_nmad_ratio": cvm["cv_nmad"] / cvb["cv_nmad"] if cvb["cv_nmad"] > 0 else float("nan"),
+                "group_ratios": ratios, "cv_per_curve": cvm["per_curve"], "n_params": M.n_params,
+                "values": {n: M.params.all_values()[n] for n in M.free if n not in base.free}})
+    return out
 
 
-def _round(P, base, th, exclude, cv_mode, progress, refit_nfev, suggest=True, only=None):
-    ents = _candidates(base.params, exclude, only)
-    scores = score_candidates(P, base, ents, th, progress=progress)
-    lof = lof_test(P, base, th)
-    cvb = cv_nmad(P, base, mode=cv_mode, max_nfev=int(th.get('cv_max_nfev', 100)))
+def _fmt(v: float, se: float | None = None) -> str:
+    def one(x):
+        a = abs(x)
+        if a >= 1e6:
+            return f"{x / 1e6:.4g} MPa" if a < 1e12 else f"{x:.4g}"
+        return f"{x:.3g}"
+    return one(v) + (f" ± {one(se).replace(' MPa', '')}" if se is not None and np.isfinite(se) else "")
+
+
+def _findings(user: MaterialParameters, base, an, conf, verdict, th) -> list[str]:
+    """Findings in words: baseline parameters the refit moved far from the user's values, and what a
+    confirmed effect needs."""
+    out = []
+    uv, bv = user.all_values(), base.params.all_values()
+    for n in base.free:
+        se = an.baseline_se.get(n)
+        d = bv[n] - uv[n]
+        if se and np.isfinite(se) and abs(d) > th["finding_z"] * se and abs(d) > th["finding_rel"] * max(abs(uv[n]), abs(bv[n])):
+            out.append(f"the data need {n} = {_fmt(bv[n], se)}; your model had {_fmt(uv[n])} "
+                       f"(moved by {abs(d) / se:.0f} standard errors in the baseline refit)")
+    top = verdict.get("top_effect")
+    if top and top in conf:
+        c = conf[top]
+        for n, v in c["values"].items():
+            ent = _get_entry(top)
+            null = next((p.null for p in ent.parameters if p.name == n), None)
+            had = "it is off in your model" if null is not None else "held at a test value in the score test"
+            out.append(f"the data need {n} = {_fmt(v, c['se'].get(n))} ({top}); " +
+                       (f"your model had {_fmt(null)} ({had})" if null is not None else had))
+    return out
+
+
+def _refit(P, base, ent, score, user, th):
+    """Refit baseline + effect from two starts and keep the better (lower calibration objective):
+    the baseline optimum with the score test's linearised estimate, and the user's own parameters
+    with the effect at that estimate.  A baseline that absorbed a missing effect by moving its
+    parameters (the network locking stretch standing in for pressure dependence, found on the
+    development trials) sits in another basin than the model with the effect."""
+    free = base.free + [n for n in ent.free_names() if n not in base.free]
+    starts = [_start_for(ent, base.params, score.psi_hat)]
+    if user is not None and not ent.is_active(user):
+        try:
+            starts.append(_start_for(ent, user, score.psi_hat))
+        except BcpError:
+            pass
+    best, err = None, ""
+    for k, st in enumerate(starts):
+        try:
+            M = fit_model(P, f"{base.name} + {ent.name}", st, free, ent.bounds(), int(th["refit_max_nfev"]))
+        except (BcpError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
+            err = str(exc)
+            continue
+        M.fit_info["start"] = "baseline optimum" if k == 0 else "your parameters"
+        if best is None or M.fit_info.get("objective", np.inf) < best.fit_info.get("objective", np.inf):
+            best = M
+    return best, err
+
+
+def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user=None):
+    ents = _candidates(base.params, (), only)
+    an = analyse(P, base, ents, th, progress=progress, seed=seed)
+    scores, lof = an.scores, an.lof
+    cvb = cv_nmad(P, base, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
     conf, models = {}, {}
     k = int(th["top_k_refit"])
-    # screen: any catalogue direction significant, or smooth misfit -> refit the top k identifiable
+    # screen: any catalogue direction significant, or misfit -> refit the top k identifiable
     # candidates by score (the linear screen may rank the right effect second: the refit decides)
     misfit = lof.get("significant") or any(s.identifiable and not s.error and s.p_adjusted < th["alpha"] for s in scores)
     top = [s for s in scores if s.identifiable and not s.error][:k] if misfit else []
@@ -176,20 +292,19 @@ def _round(P, base, th, exclude, cv_mode, progress, refit_nfev, suggest=True, on
         ent = _get_entry(s.effect)
         if progress:
             progress(f"  refitting with {s.effect} ...")
-        try:
-            M = fit_model(P, f"{base.name} + {s.effect}", _start_for(ent, base.params, s.psi_hat),
-                          base.free + [n for n in ent.free_names() if n not in base.free], ent.bounds(), refit_nfev)
-        except Exception as exc:  # noqa: BLE001
-            s.note = f"refit failed: {exc}"
+        M, err = _refit(P, base, ent, s, user, th)
+        if M is None:
+            s.note = (s.note + "; " if s.note else "") + f"refit failed, not confirmed: {err}"
             continue
-        cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th.get('cv_max_nfev', 100)))
+        cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
         models[s.effect] = M
-        conf[s.effect] = _confirmation(P, base, cvb, M, cvm, th)
+        conf[s.effect] = _confirmation(P, an, base, cvb, M, cvm, s.effect)
         if cvm["failed"]:
             s.note = (s.note + "; " if s.note else "") + "held-out prediction failed on " + "; ".join(
                 f"{k}: {v}" for k, v in cvm["failed"].items())
-    v = decide(scores, conf, lof, th)
-    st = Step(base, cvb, scores, lof, conf, v, models)
+    v = decide(scores, conf, lof, th, an.noise)
+    st = Step(base, cvb, scores, lof, conf, v, models, noise=an.noise)
+    st.findings = _findings(user or base.params, base, an, conf, v, th)
     if suggest:
         from fits.diagnostics.suggest import identifying_tests, mimic_params, separating_tests
         try:
@@ -210,28 +325,68 @@ def _round(P, base, th, exclude, cv_mode, progress, refit_nfev, suggest=True, on
     return st
 
 
+def _gn_gain(P, M) -> float:
+    """Relative decrease of the calibration objective that one more Gauss-Newton step would give
+    (0 at a converged optimum; parameters at a bound held)."""
+    npts = np.array([max(np.sum(c.point_weight if c.point_weight is not None else np.ones(c.true_strain.size)), 1e-12)
+                     for c in P.curves])[P.curve_index]
+    a = P.w / P.scale / np.sqrt(npts)
+    r = (a * (M.pred - P.y))[P.rows]
+    J = (a[:, None] * M.interior_J())[P.rows]
+    Q = orthonormal_span(J)
+    e = r - Q @ (Q.T @ r)
+    rr = float(r @ r)
+    return (rr - float(e @ e)) / rr if rr > 0 else 0.0
+
+
 def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool = False, refit_baseline: bool = True,
-             thresholds: dict | None = None, cv_mode: str = "exact", n_steps: int = 200, progress=print,
+             thresholds: dict | None = None, cv_mode: str = "exact", n_steps: int | None = None, progress=print,
              suggest: bool = True, candidates=None) -> Diagnosis:
     """Diagnose ``params`` (a fitted model) on ``testset``.
 
     ``free``: baseline free parameters (default :func:`default_free`); ``add``: effects to add in
     order (waterfall baseline -> +add[0] -> ...); ``auto``: greedy forward selection until nothing
-    passes (at most ``auto_max_steps``); ``candidates``: restrict the catalogue to these names.
+    passes (at most ``auto_max_steps``); ``candidates``: restrict the catalogue to these names;
+    ``n_steps``: output increments of the constant-rate simulations (default: the simulator's);
+    ``thresholds``: overrides of ``thresholds.json`` (for experiments; the CLI and the benchmark use
+    the file unchanged).
     """
     t0 = time.perf_counter()
     th = dict(load_thresholds())
     th.update(thresholds or {})
-    P = Problem(testset, n_steps, th["working_noise_g"], th["working_noise_ell"])
-    free = list(free) if free else default_free(params, testset)
     say = progress or (lambda *a: None)
-    if refit_baseline:
-        say(f"baseline fit ({len(free)} free: {', '.join(free)}) ...")
-        base = fit_model(P, "baseline", params, free, None, th["refit_max_nfev"])
-    else:
-        base = evaluate_model(P, "baseline", params, free)
+    reasons = check_data(testset, th)
+    if reasons:
+        for r_ in reasons:
+            say(f"insufficient data: {r_}")
+        return Diagnosis(testset, None, th, None, [], [], [], time.perf_counter() - t0, [], reasons)
+    P = Problem(testset, n_steps)
+    free = list(free) if free else default_free(params, testset)
+    try:
+        if refit_baseline:
+            say(f"baseline fit ({len(free)} free: {', '.join(free)}) ...")
+            base = fit_model(P, "baseline", params, free, None, int(th["refit_max_nfev"]))
+        else:
+            base = evaluate_model(P, "baseline", params, free)
+    except (DiagnosisError, BcpError) as exc:
+        reason = f"the baseline model cannot be fitted to these tests: {exc}"
+        say(f"insufficient data: {reason}")
+        return Diagnosis(testset, P, th, None, [], [], [], time.perf_counter() - t0, [], [reason])
+    if refit_baseline and not base.fit_info.get("success", True):
+        gain = _gn_gain(P, base)
+        if gain > th["baseline_gn_gain_max"]:
+            reason = (f"the baseline fit did not converge ({base.fit_info.get('message', '')}; after "
+                      f"{base.fit_info.get('nfev')} evaluations one more Gauss-Newton step would still lower its "
+                      f"objective by {100 * gain:.0f} %): a score test needs the baseline at its optimum; start from "
+                      "better parameters or free fewer of them (--free)")
+            say(f"insufficient data: {reason}")
+            return Diagnosis(testset, P, th, base, [], [], [], time.perf_counter() - t0, [], [reason])
     say(f"baseline NMAD {base.train_nmad:.2f} %; ranking the catalogue ...")
-    steps = [_round(P, base, th, (), cv_mode, progress, th["refit_max_nfev"], suggest, candidates)]
+    try:
+        steps = [_round(P, base, th, cv_mode, progress, suggest, candidates, 0, params)]
+    except np.linalg.LinAlgError as exc:
+        reason = f"the noise model cannot be estimated from these residuals ({exc}): too few points for the fitted parameters"
+        return Diagnosis(testset, P, th, base, [], [], [], time.perf_counter() - t0, [], [reason])
     wf = [{"model": "baseline", "train_nmad": base.train_nmad, "cv_nmad": steps[0].cv["cv_nmad"], "n_params": base.n_params}]
     added = []
     cur = base
@@ -251,29 +406,28 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
             M = steps[0].models[name]
         else:
             M = fit_model(P, f"{cur.name} + {name}", _start_for(ent, cur.params, sc.psi_hat if sc else {}),
-                          cur.free + [n for n in ent.free_names() if n not in cur.free], ent.bounds(), th["refit_max_nfev"])
-        cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th.get('cv_max_nfev', 100)))
+                          cur.free + [n for n in ent.free_names() if n not in cur.free], ent.bounds(),
+                          int(th["refit_max_nfev"]))
+        cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
         wf.append({"model": "+" + name, "train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "n_params": M.n_params})
         added.append(M)
         cur = M
     if auto:
-        done = [m.name for m in added]
         st = steps[0]
         if add:
-            st = _round(P, cur, th, (), cv_mode, progress, th["refit_max_nfev"], suggest, candidates)
+            st = _round(P, cur, th, cv_mode, progress, suggest, candidates, len(steps), None)
             steps.append(st)
         for _ in range(int(th["auto_max_steps"])):
             if st.verdict["verdict"] != "missing_effect":
                 break
             eff = st.verdict["top_effect"]
             M = st.models[eff]
-            cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th.get('cv_max_nfev', 100)))
+            cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
             wf.append({"model": "+" + eff, "train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "n_params": M.n_params})
             added.append(M)
-            done.append(eff)
             cur = M
             say(f"auto: added {eff} (CV NMAD {cvm['cv_nmad']:.2f} %); ranking again ...")
-            st = _round(P, cur, th, (), cv_mode, progress, th["refit_max_nfev"], suggest, candidates)
+            st = _round(P, cur, th, cv_mode, progress, suggest, candidates, len(steps), None)
             steps.append(st)
     elif not add and steps[0].verdict["verdict"] == "missing_effect":
         eff = steps[0].verdict["top_effect"]

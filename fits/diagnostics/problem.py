@@ -1,16 +1,13 @@
-"""Residual vectors, Jacobians and whitening for the diagnostics.
+"""Residual vectors and Jacobians for the diagnostics.
 
 The statistics work on the *relative, weighted residual* of every point,
 
-    r_i = sqrt(w_c pw_i) (p_i - y_i) / s_c,       s_c = weighted mean |y| of curve c,
+    r_i = sqrt(w_c pw_i) (p_i - y_i) / s_c,       s_c = weighted mean |y| of curve c,        (P1)
 
-(the per-point form of eq. 23's normalisation), with a working covariance per curve
-
-    Sigma_c = sigma^2 [(1 - g) I + g exp(-|s_i - s_j| / ell)]
-
-(white noise plus an Ornstein-Uhlenbeck component along the strain path s, correlation length
-``ell`` in strain), so that points on one curve are not counted as independent.  ``g`` and ``ell``
-are frozen in ``thresholds.json``; ``whiten`` applies the Cholesky factor of each block.
+(the per-point form of eq. 23's normalisation; w_c the curve weight, pw_i the point weight).  Points
+with zero weight are not used (``Problem.rows``).  Their covariance is not assumed: ``noise.py``
+learns it from the residuals.  ``Problem.path`` is the strain path of each curve (cumulative
+|d strain|, equal to the strain for a monotonic curve), the coordinate of the correlated noise.
 """
 from __future__ import annotations
 
@@ -47,11 +44,10 @@ FEATURES = (
 class Problem:
     """A test set prepared for the diagnostics (curves flattened into one point vector)."""
 
-    def __init__(self, testset, n_steps: int = 200, g: float = 0.5, ell: float = 0.05):
+    def __init__(self, testset, n_steps: int | None = None):
         self.testset = testset
         self.curves = list(testset)
-        self.n_steps = int(n_steps)
-        self.g, self.ell = float(g), float(ell)
+        self.n_steps = None if n_steps is None else int(n_steps)
         idx, wts, y, scale, path = [], [], [], [], []
         for k, c in enumerate(self.curves):
             pw = c.point_weight if c.point_weight is not None else np.ones(c.true_stress_Pa.size)
@@ -73,22 +69,8 @@ class Problem:
             self.slices.append(slice(o, o + c.true_stress_Pa.size))
             o += c.true_stress_Pa.size
         self.n = o
-        self._chol = [self._block_chol(p) for p in path]
-
-    # ------------------------------------------------------------------ whitening
-    def _block_chol(self, s):
-        d = np.abs(s[:, None] - s[None, :])
-        S = (1.0 - self.g) * np.eye(s.size) + self.g * np.exp(-d / self.ell)
-        return np.linalg.cholesky(S + 1e-12 * np.eye(s.size))
-
-    def whiten(self, a: np.ndarray) -> np.ndarray:
-        """L^-1 a block by block (a: (n,) or (n, k)), rows with zero weight dropped."""
-        from scipy.linalg import solve_triangular
-
-        out = np.empty_like(np.asarray(a, float))
-        for sl, L in zip(self.slices, self._chol):
-            out[sl] = solve_triangular(L, a[sl], lower=True)
-        return out
+        #: the points the statistics use (positive weight)
+        self.rows = self.w > 0
 
     # ------------------------------------------------------------------ evaluation
     def simulate(self, params: MaterialParameters, frames: bool = False):
@@ -100,7 +82,7 @@ class Problem:
         errors = {}
         for c, sl in zip(self.curves, self.slices):
             try:
-                sim = simulate_curve(mat, c, self.n_steps)
+                sim = simulate_curve(mat, c) if self.n_steps is None else simulate_curve(mat, c, self.n_steps)
             except SimulationError as exc:
                 errors[c.test_id] = str(exc)
                 continue

@@ -1,51 +1,72 @@
-"""Rank the catalogue from ONE baseline fit: a score (Lagrange-multiplier) test per candidate.
+"""Rank the catalogue and test for lack of fit from ONE baseline fit, against a noise model learned
+from the data and p-values calibrated by a parametric bootstrap.
 
-Method (the Gauss-Newton / artificial-regression form of the LM test, Davidson & MacKinnon 1993,
-ch. 6; Engle 1984):
-
-1. r = relative weighted residual of the baseline fit, J = d r / d theta over the baseline's free
-   parameters, S = d r / d psi the candidate's sensitivity at its null: a one-sided secant from the
-   null to the entry's ``typical`` magnitude (into the feasible side when the null is at a bound).
-2. Whiten everything with the working covariance (``Problem.whiten``: white + Ornstein-Uhlenbeck
-   along the strain path, so the ~40-300 correlated points of a curve are not counted as
-   independent).
-3. Regress the whitened r on [J, S]: RSS0 (J only) and RSS1 (J and S, with psi constrained to the
-   feasible side).  The statistic is F = ((RSS0 - RSS1)/k) / (RSS1/nu) / c with k the candidate's
-   switch parameters, nu = n - p - k and c the frozen variance-inflation factor calibrated on null
-   trials; it is the LM statistic with the variance estimated under the alternative.  Projecting S
-   orthogonal to J is what makes a candidate that the baseline parameters can mimic score low.
-4. p-value: F(k, nu); for a one-parameter effect whose null is at a bound the chi-bar-squared
-   mixture 0.5 chi2_0 + 0.5 chi2_1 (p = 0.5 P(F > f), and p = 1 if the data push psi to the
-   infeasible side).  Holm's step-down correction over the identifiable candidates.
-5. Identifiability: the noncentrality of the projected typical effect, sum_j ||S_perp,j psi_typ,j||^2 /
-   sigma^2 (each switch parameter at its typical magnitude), must reach ``lambda_identifiable``, unless
-   the effect is significant anyway (p < alpha / number of candidates); otherwise the effect cannot be
-   seen in these tests and the entry's ``identifiable_from`` text is reported.
+1. r = relative weighted residual of the baseline fit on the used rows (``problem.py``, P1),
+   J = dr/dtheta over the baseline's interior free parameters (a parameter at a bound of its fit is
+   held there), S_k = dr/dpsi_k, the candidate's sensitivity at its null (one-sided secant from the
+   null to the entry's ``typical`` magnitude, ``A_k`` in units of that step).
+2. Alternatives for *misfit* (what noise does not have): B, smooth structure shared across
+   conditions: Legendre polynomials P_j(x) of the strain (x in [-1, 1] over the set's strain range,
+   j <= ``lof_degree``) times {1, z_rate, z_T, z_mode} (standardised log rate, temperature, and a
+   tension indicator, each when the set varies it), the same function on every curve; and G, a free
+   smooth mean per replicate group (Legendre in its own strain range, degree ``replicate_degree``),
+   which the group's replicates separate from noise directly (pure error).
+3. Noise (``noise.py``, N1): REML with the largest mean model X = [J, B, G, A_1 .. A_K], so misfit
+   that the alternatives or a candidate describe does not inflate it (the error estimate of the full
+   model), and a weak prior on the specimen scatter (N4), whose curve-level degrees of freedom X uses
+   up.  L = the Cholesky factors of its blocks; everything is whitened with L^-1.
+4. Statistics, with e0 = L^-1 r projected orthogonal to L^-1 J (one Gauss-Newton step of the
+   baseline; its RSS0 = ||e0||^2):
+   * lack of fit: T_lof = ||Pi_A e0||^2, A = L^-1 [B, G] orthogonal to L^-1 J; parts T_shared (B)
+     and T_pure (G orthogonal to [J, B]: with replicates, the pure-error lack-of-fit test);
+   * candidate k (score / Lagrange-multiplier test in its Gauss-Newton form, Engle 1984; Davidson &
+     MacKinnon 1993 ch. 6): T_k = RSS0 - min_psi ||e0 + A_k,perp psi||^2, psi in its bounds and
+     within ``score_max_steps`` typical magnitudes (in units of the typical step; one-sided effects
+     psi >= 0).  Projecting S orthogonal to J is what makes a
+     candidate the baseline parameters can mimic score low.
+   With the right noise model T_lof ~ chi2(rank A) and T_k ~ chi2(k) (chi-bar-squared for a one-sided
+   effect).  The noise is estimated, so each null distribution is instead *calibrated* by the
+   parametric bootstrap (``bootstrap.py``): residuals drawn from the fitted noise, the noise
+   re-estimated on each (a few guarded Fisher-scoring iterations), every statistic recomputed.  The p-value is the
+   tail of a scaled chi-square (a chi2_nu, mass pi0 at zero) matched to the bootstrap sample's
+   moments (``tail_pvalue``); the empirical bootstrap p-value is reported next to it.
+5. Holm's step-down correction over the identifiable candidates.  Identifiable: the test set holds
+   the mechanism's own evidence (``catalogue.DATA_REQUIREMENTS``: two stress states for pressure
+   dependence, two temperatures or adiabatic tests for the temperature effects, adiabatic tests for
+   the heating effects), and the noncentrality of the projected typical effect, sum_j ||A_k,perp,j||^2
+   (each switch parameter at its typical magnitude, in units of the fitted noise), reaches
+   ``lambda_identifiable``, or the effect is significant anyway (p < alpha / number of candidates).
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.polynomial import legendre
 from scipy import stats
 from scipy.optimize import lsq_linear
 
-from fits.diagnostics.catalogue import CatalogueEntry
+from fits.diagnostics.catalogue import CatalogueEntry, missing_data
+from fits.diagnostics.noise import NoiseStructure, orthonormal_span
 from fits.diagnostics.problem import ModelEval, Problem
 
-__all__ = ["CandidateScore", "score_candidates", "lof_test", "holm"]
+__all__ = ["CandidateScore", "Analysis", "analyse", "holm", "tail_pvalue", "shared_basis", "replicate_basis"]
 
 
 @dataclass(eq=False)
 class CandidateScore:
     effect: str
     k: int
-    F: float = float("nan")
-    p_value: float = 1.0
+    T: float = 0.0                  #: score statistic RSS0 - RSS1 (whitened, fitted noise)
+    F: float = float("nan")         #: T / k (reported for comparison with an F/chi2 scale)
+    p_value: float = 1.0            #: bootstrap-calibrated
+    p_bootstrap: float = 1.0        #: empirical bootstrap p-value (resolution 1/(B+1))
+    p_chi2: float = 1.0             #: uncalibrated chi2(k) (chi-bar) p-value, for comparison
     log10_p: float = 0.0
     p_adjusted: float = 1.0
     rss_ratio: float = 1.0          #: predicted RSS1/RSS0 (whitened) after adding the effect
-    noncentrality: float = 0.0      #: of the projected typical effect
+    noncentrality: float = 0.0      #: of the projected typical effect, in units of the fitted noise
     identifiable: bool = True
     psi_hat: dict = field(default_factory=dict)  #: linearised estimate of the switch parameters
     direction: np.ndarray | None = None          #: whitened projected sensitivity of psi_hat (or typical)
@@ -54,7 +75,8 @@ class CandidateScore:
     note: str = ""
 
     def as_dict(self):
-        return {"effect": self.effect, "k": self.k, "F": self.F, "p_value": self.p_value, "log10_p": self.log10_p,
+        return {"effect": self.effect, "k": self.k, "T": self.T, "p_value": self.p_value,
+                "p_bootstrap": self.p_bootstrap, "p_chi2": self.p_chi2, "log10_p": self.log10_p,
                 "p_adjusted": self.p_adjusted, "rss_ratio": self.rss_ratio, "noncentrality": self.noncentrality,
                 "identifiable": self.identifiable, "psi_hat": self.psi_hat, "error": self.error, "note": self.note}
 
@@ -71,38 +93,195 @@ def holm(p):
     return adj
 
 
-def _qr_project(Jw):
-    keep = np.linalg.norm(Jw, axis=0) > 0
-    if not keep.any():
-        return np.zeros((Jw.shape[0], 0))
-    Q, R = np.linalg.qr(Jw[:, keep])
-    d = np.abs(np.diag(R))
-    return Q[:, d > 1e-10 * d.max()]
+# ------------------------------------------------------------------------------ alternatives
+def _legendre_cols(x, deg):
+    return [legendre.legval(x, np.eye(deg + 1)[d]) for d in range(deg + 1)]
 
 
-def residual_space(P: Problem, base: ModelEval):
-    """Whitened baseline residual e0 (after one Gauss-Newton step in J), the orthonormal basis Q of the
-    whitened J, and the residual degrees of freedom."""
-    Jr = (P.w / P.scale)[:, None] * base.interior_J()
-    rows = P.w > 0
-    rw = P.whiten(base.r)[rows]
-    Jw = P.whiten(Jr)[rows]
-    Q = _qr_project(Jw)
-    e0 = rw - Q @ (Q.T @ rw)
-    return e0, Q, rows
+def shared_basis(P: Problem, deg: int) -> tuple[np.ndarray, list[str]]:
+    """B: smooth functions of strain shared across conditions (module docstring, item 2), on all points."""
+    curves = P.curves
+    strain = np.concatenate([np.asarray(c.true_strain, float) for c in curves])
+    used = P.rows
+    lo, hi = float(strain[used].min()), float(strain[used].max())
+    x = 2.0 * (strain - lo) / max(hi - lo, 1e-12) - 1.0
+    cov = {"1": np.ones(P.n)}
+    lr = np.array([math.log10(c.strain_rate_1_per_s) for c in curves])[P.curve_index]
+    T = np.array([c.temperature_K for c in curves])[P.curve_index]
+    ten = np.array([1.0 if c.mode == "tension" else 0.0 for c in curves])[P.curve_index]
+    for name, z in (("z_rate", lr), ("z_T", T), ("z_mode", ten)):
+        zu = z[used]
+        if np.ptp(zu) > 1e-9:
+            cov[name] = (z - zu.mean()) / zu.std()
+    cols, names = [], []
+    for j, pj in enumerate(_legendre_cols(x, deg)):
+        for name, z in cov.items():
+            cols.append(P.w * pj * z)
+            names.append(f"P{j}(strain)*{name}")
+    return np.column_stack(cols), names
 
 
-def score_candidates(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict,
-                     progress=None) -> list[CandidateScore]:
-    """Score every entry (see module docstring); returned sorted, most significant first."""
-    e0, Q, rows = residual_space(P, base)
-    n = e0.size
-    rss0 = float(e0 @ e0)
-    p_base = Q.shape[1]
-    c = float(th.get("variance_inflation", 1.0))
+def replicate_basis(P: Problem, deg: int) -> tuple[np.ndarray, list[str]]:
+    """G: a free smooth mean (Legendre of degree ``deg`` in the group's strain range) per replicate
+    group with two or more used curves, on all points."""
+    groups = {}
+    for k, c in enumerate(P.curves):
+        if getattr(c, "replicate_group", "") and P.rows[P.slices[k]].any():
+            groups.setdefault(c.replicate_group, []).append(k)
+    cols, names = [], []
+    for g, ks in groups.items():
+        if len(ks) < 2:
+            continue
+        s = np.concatenate([np.asarray(P.curves[k].true_strain, float)[P.rows[P.slices[k]]] for k in ks])
+        lo, hi = float(s.min()), float(s.max())
+        npts = s.size
+        dg = max(0, min(deg, npts // len(ks) - 2))
+        for j in range(dg + 1):
+            col = np.zeros(P.n)
+            for k in ks:
+                sl = P.slices[k]
+                x = 2.0 * (np.asarray(P.curves[k].true_strain, float) - lo) / max(hi - lo, 1e-12) - 1.0
+                col[sl] = P.w[sl] * legendre.legval(x, np.eye(dg + 1)[j])
+            cols.append(col)
+            names.append(f"group {g}: P{j}")
+    return (np.column_stack(cols) if cols else np.zeros((P.n, 0))), names
+
+
+# ------------------------------------------------------------------------------ statistics
+def _feasible_ls(A, e, lo, hi):
+    """argmin ||e + A u|| with lo <= u <= hi (closed form for one column)."""
+    if A.shape[1] == 1:
+        a = A[:, 0]
+        aa = float(a @ a)
+        u = np.array([min(max(-float(a @ e) / aa, lo[0]), hi[0])]) if aa > 0 else np.zeros(1)
+        return u
+    u = np.linalg.lstsq(A, -e, rcond=1e-12)[0]
+    if np.all(u >= lo) and np.all(u <= hi):
+        return u
+    return lsq_linear(A, -e, bounds=(lo, hi), method="bvls").x
+
+
+class Whitened:
+    """The linear pieces of one round whitened with one noise estimate (factors ``Ls``)."""
+
+    def __init__(self, ns: NoiseStructure, Ls, r, J, alt_shared, alt_rep, cands):
+        sizes = [1, J.shape[1], alt_shared.shape[1], alt_rep.shape[1]] + [A.shape[1] for _, A, _, _ in cands]
+        M = ns.whiten(Ls, np.column_stack([r[:, None], J, alt_shared, alt_rep] + [A for _, A, _, _ in cands]))
+        cut = np.cumsum([0] + sizes)
+        part = [M[:, cut[i]:cut[i + 1]] for i in range(len(sizes))]
+        self.rw, Jw, Bw, Gw = part[0][:, 0], part[1], part[2], part[3]
+        self.Q = orthonormal_span(Jw)
+        perp = lambda X: X - self.Q @ (self.Q.T @ X)  # noqa: E731
+        self.perp = perp
+        self.e0 = perp(self.rw)
+        self.rss0 = float(self.e0 @ self.e0)
+        self.QB = orthonormal_span(perp(Bw))
+        QA = orthonormal_span(perp(np.column_stack([Bw, Gw])))
+        self.QA = QA
+        Gp = perp(Gw)
+        self.QG = orthonormal_span(Gp - self.QB @ (self.QB.T @ Gp)) if Gw.shape[1] else np.zeros((Gw.shape[0], 0))
+        self.cands = [(name, perp(Aw), lo, hi) for (name, _, lo, hi), Aw in zip(cands, part[4:])]
+
+    def lof(self):
+        f = self.QA.T @ self.e0
+        fs = self.QB.T @ self.e0
+        fg = self.QG.T @ self.e0
+        return float(f @ f), float(fs @ fs), float(fg @ fg)
+
+    def candidate(self, j):
+        name, Ap, lo, hi = self.cands[j]
+        u = _feasible_ls(Ap, self.e0, lo, hi)
+        e1 = self.e0 + Ap @ u
+        return max(self.rss0 - float(e1 @ e1), 0.0), u, Ap
+
+    def all_statistics(self):
+        out = dict(zip(("lof", "lof_shared", "lof_pure"), self.lof()))
+        for j, (name, *_rest) in enumerate(self.cands):
+            out[name] = self.candidate(j)[0]
+        return out
+
+
+def tail_pvalue(T: float, sample: np.ndarray, df: float) -> tuple[float, float]:
+    """(calibrated, empirical) p-value of ``T`` against a bootstrap ``sample`` of its null distribution.
+
+    Calibrated: pi0 + (1 - pi0) a chi2_nu with pi0 the sample's mass at zero and (a, nu) matched to
+    the mean and variance of its positive part (Satterthwaite's two-moment approximation; ``df``,
+    the nominal degrees of freedom, is used when the positive part is too small to match)."""
+    sample = np.asarray(sample, float)
+    B = sample.size
+    p_emp = (1.0 + float(np.sum(sample >= T - 1e-12 * max(abs(T), 1.0)))) / (B + 1.0)
+    if T <= 1e-12:
+        return 1.0, p_emp
+    pos = sample[sample > 1e-12]
+    pi0 = 1.0 - pos.size / B
+    if pos.size >= 10:
+        m, v = float(pos.mean()), float(pos.var(ddof=1))
+        nu = max(2.0 * m * m / max(v, 1e-300), 0.2)
+        a = m / nu
+    else:
+        nu, a = float(df), (float(pos.mean()) / df if pos.size else 1.0)
+    return float((1.0 - pi0) * stats.chi2.sf(T / a, nu)), p_emp
+
+
+# ------------------------------------------------------------------------------ the analysis
+@dataclass
+class Analysis:
+    """Everything one ranking round found: scores, lack of fit, the noise, and what the refits'
+    likelihood-ratio tests need (the whitening and each candidate's null sample)."""
+
+    scores: list
+    lof: dict
+    noise: dict
+    ns: NoiseStructure
+    Ls: list
+    white: Whitened
+    null_samples: dict
+    df: dict
+    baseline_se: dict = field(default_factory=dict)
+
+    def lr_test(self, P: Problem, M: ModelEval, effect: str) -> dict:
+        """Likelihood-ratio test of a refitted candidate ``M`` against the baseline, in the metric of the
+        fitted noise: T_LR = RSS0 - RSS1 with both residuals after one Gauss-Newton step in their own
+        Jacobians; p from the candidate's bootstrap null sample (first-order equivalent to the score)."""
+        rows = P.rows
+        rw = self.ns.whiten(self.Ls, M.r[rows])
+        Jw = self.ns.whiten(self.Ls, ((P.w / P.scale)[:, None] * M.interior_J())[rows])
+        Q = orthonormal_span(Jw)
+        e1 = rw - Q @ (Q.T @ rw)
+        rss1 = float(e1 @ e1)
+        T = max(self.white.rss0 - rss1, 0.0)
+        samp = self.null_samples.get(effect)
+        if samp is None:
+            p, pe = float(stats.chi2.sf(T, self.df.get(effect, 1))), float("nan")
+        else:
+            p, pe = tail_pvalue(T, samp, self.df.get(effect, 1))
+        se = parameter_se(P, M, self.ns, self.Ls)
+        return {"T_refit": T, "p_refit": p, "p_refit_bootstrap": pe, "rss_ratio_refit": rss1 / self.white.rss0
+                if self.white.rss0 > 0 else 1.0, "se": se}
+
+
+def parameter_se(P: Problem, M: ModelEval, ns: NoiseStructure, Ls) -> dict:
+    """Standard errors of the free parameters of ``M`` under the fitted noise: sqrt(diag((Jw^T Jw)^-1))."""
+    rows = P.rows
+    Jw = ns.whiten(Ls, ((P.w / P.scale)[:, None] * M.J)[rows])
+    norms = np.linalg.norm(Jw, axis=0)
+    ok = norms > 0
+    out = {n: float("inf") for n, k in zip(M.free, ok) if not k}
+    if ok.any():
+        A = Jw[:, ok] / norms[ok]                     # unit columns: the inverse is well scaled
+        try:
+            cov = np.linalg.pinv(A.T @ A, rcond=1e-12)
+        except np.linalg.LinAlgError:
+            return {}
+        for j, n in enumerate(np.array(M.free)[ok]):
+            out[str(n)] = float(math.sqrt(max(cov[j, j], 0.0)) / norms[ok][j])
+    return out
+
+
+def _sensitivities(P, base, entries, progress):
+    """Secant sensitivities of every entry (model runs); an entry that cannot run is kept with its error."""
     out = []
     for ent in entries:
-        cs = CandidateScore(ent.name, len(ent.parameters))
         if progress:
             progress(f"  sensitivity of {ent.name} ...")
         try:
@@ -111,127 +290,123 @@ def score_candidates(P: Problem, base: ModelEval, entries: list[CatalogueEntry],
                 step = cp.typical - cp.null
                 pj, err = P.simulate(ent.apply(base.params, **{cp.name: cp.typical}))
                 if err:
-                    raise RuntimeError("; ".join(err.values()))
+                    raise RuntimeError("; ".join(f"{k}: {v}" for k, v in err.items()))
                 cols.append((pj - base.pred) / step)
-            S = np.column_stack(cols)
-        except Exception as exc:  # noqa: BLE001 - a candidate that cannot run is reported, not fatal
-            cs.error = f"{type(exc).__name__}: {exc}"
-            cs.identifiable = False
-            out.append(cs)
-            continue
-        cs.S = S
-        Sw = P.whiten((P.w / P.scale)[:, None] * S)[rows]
-        Sp = Sw - Q @ (Q.T @ Sw)
-        k = S.shape[1]
-        nu = max(n - p_base - k, 1)
-        # constrained LS of -e0 on Sp (psi in its bounds, in units of the typical step)
-        steps = np.array([cp.typical - cp.null for cp in ent.parameters])
-        A = Sp * steps
-        lo = np.array([(cp.lower - cp.null) / s if s > 0 else (cp.upper - cp.null) / s
-                       for cp, s in zip(ent.parameters, steps)])
-        hi = np.array([(cp.upper - cp.null) / s if s > 0 else (cp.lower - cp.null) / s
-                       for cp, s in zip(ent.parameters, steps)])
-        norms = np.linalg.norm(A, axis=0)
-        if not np.all(norms > 0):
-            cs.identifiable = False
-            cs.note = "no sensitivity at all in these tests"
-            out.append(cs)
-            continue
-        sol = lsq_linear(A, -e0, bounds=(lo, hi), method="bvls")
-        u = sol.x
-        e1 = e0 + A @ u
-        rss1 = float(e1 @ e1)
-        sig2 = rss1 / nu
-        F = max(rss0 - rss1, 0.0) / k / max(sig2, 1e-300) / c
-        cs.F = F
-        cs.rss_ratio = rss1 / rss0 if rss0 > 0 else 1.0
-        one_sided = k == 1 and ent.parameters[0].one_sided
-        if F <= 0:
-            cs.p_value, cs.log10_p = 1.0, 0.0
-        else:
-            lsf = stats.f.logsf(F, k, nu) / np.log(10)
-            if one_sided:
-                lsf += np.log10(0.5)
-            cs.log10_p = float(lsf)
-            cs.p_value = float(10 ** lsf)
-        typ_dir = A.sum(axis=1)
-        # each switch parameter at its typical magnitude (columns may partly cancel when summed)
-        cs.noncentrality = float(np.sum(A * A) / max(sig2 * c, 1e-300))
-        # a significant effect is identifiable whatever its typical magnitude says (Bonferroni over all)
-        cs.identifiable = cs.noncentrality >= th["lambda_identifiable"] or cs.p_value < th["alpha"] / max(len(entries), 1)
-        if not cs.identifiable:
-            cs.note = (f"not identifiable from these tests: even a typical magnitude changes the whitened "
-                       f"residual by a noncentrality of {cs.noncentrality:.2g} < {th['lambda_identifiable']:g} "
-                       f"once the baseline parameters have adjusted. Needs: {ent.identifiable_from}")
-        cs.psi_hat = {cp.name: float(cp.null + ui * s) for cp, ui, s in zip(ent.parameters, u, steps)}
-        d = A @ u if np.any(u != 0) else typ_dir
-        cs.direction = d / max(np.linalg.norm(d), 1e-300)
-        out.append(cs)
-    ident = [cs for cs in out if cs.identifiable and not cs.error]
-    if ident:
-        adj = holm([cs.p_value for cs in ident])
-        for cs, a in zip(ident, adj):
-            cs.p_adjusted = float(a)
-    out.sort(key=lambda cs: (not (cs.identifiable and not cs.error), cs.log10_p, -cs.F if np.isfinite(cs.F) else 0))
+            out.append((ent, np.column_stack(cols), ""))
+        except Exception as exc:  # noqa: BLE001 - reported in the ranking with its message, never dropped
+            out.append((ent, None, f"{type(exc).__name__}: {exc}"))
     return out
 
 
-def lof_test(P: Problem, base: ModelEval, th: dict) -> dict:
-    """Lack-of-fit test: is there smooth structure in the residual beyond the working noise?
+def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict, progress=None,
+            seed: int = 0) -> Analysis:
+    """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration."""
+    from fits.diagnostics.bootstrap import bootstrap_statistics
 
-    The whitened residual is regressed on [J, B] with B a per-curve Legendre basis of degree
-    ``lof_degree`` (fewer for short curves) in the strain path; F test as in ``score_candidates``.
-    Returns the statistic, p-value, the estimated noise level and where the misfit lives (each
-    curve's share of the RSS reduction)."""
-    from numpy.polynomial import legendre
-
-    Jr = (P.w / P.scale)[:, None] * base.interior_J()
-    rows = P.w > 0
-    cols = []
-    owner = []
-    for k, (sl, s) in enumerate(zip(P.slices, P.path)):
-        m = s.size
-        deg = min(int(th.get("lof_degree", 3)), m - 2)
-        if deg < 0 or np.ptp(s) == 0:
+    rows = P.rows
+    a = (P.w / P.scale)[:, None]
+    r = base.r[rows]
+    J = (a * base.interior_J())[rows]
+    Bfull, bnames = shared_basis(P, int(th["lof_degree"]))
+    Gfull, gnames = replicate_basis(P, int(th["replicate_degree"]))
+    B, G = Bfull[rows], Gfull[rows]
+    sens = _sensitivities(P, base, entries, progress)
+    cands, scores = [], []
+    for ent, S, err in sens:
+        cs = CandidateScore(ent.name, len(ent.parameters))
+        if err:
+            cs.error, cs.identifiable = err, False
+            cs.note = f"the candidate model cannot run on these tests ({err}): not tested"
+            scores.append(cs)
             continue
-        x = 2 * (s - s.min()) / np.ptp(s) - 1
-        for d in range(deg + 1):
-            col = np.zeros(P.n)
-            col[sl] = legendre.legval(x, np.eye(deg + 1)[d]) * P.w[sl]
-            cols.append(col)
-            owner.append(k)
-    rw = P.whiten(base.r)[rows]
-    Jw = P.whiten(Jr)[rows]
-    Q = _qr_project(Jw)
-    e0 = rw - Q @ (Q.T @ rw)
-    rss0 = float(e0 @ e0)
-    if not cols:
-        return {"F": 0.0, "p_value": 1.0, "significant": False}
-    B = P.whiten(np.column_stack(cols))[rows]
-    Bp = B - Q @ (Q.T @ B)
-    coef, *_ = np.linalg.lstsq(Bp, e0, rcond=1e-10)
-    fit = Bp @ coef
-    e1 = e0 - fit
-    rss1 = float(e1 @ e1)
-    kk = np.linalg.matrix_rank(Bp)
-    nu = max(e0.size - Q.shape[1] - kk, 1)
-    c = float(th.get("variance_inflation", 1.0))
-    F = max(rss0 - rss1, 0.0) / max(kk, 1) / (rss1 / nu) / c
-    p = float(stats.f.sf(F, max(kk, 1), nu))
-    # share of the explained structure per curve (in the whitened metric)
-    idx = P.curve_index[rows]
-    share = np.array([float(np.sum(fit[idx == k] ** 2)) for k in range(len(P.curves))])
+        cs.S = S
+        steps = np.array([cp.typical - cp.null for cp in ent.parameters])
+        A = (a * S)[rows] * steps
+        # psi within its bounds and within +-score_max_steps typical magnitudes: the linearisation at the
+        # null says nothing about 1e5 typical magnitudes (a near-zero sensitivity would otherwise "fit")
+        cap = float(th["score_max_steps"])
+        lo = np.array([max((cp.lower - cp.null) / s if s > 0 else (cp.upper - cp.null) / s, -cap)
+                       for cp, s in zip(ent.parameters, steps)])
+        hi = np.array([min((cp.upper - cp.null) / s if s > 0 else (cp.lower - cp.null) / s, cap)
+                       for cp, s in zip(ent.parameters, steps)])
+        if not np.all(np.linalg.norm(A, axis=0) > 0):
+            cs.identifiable = False
+            cs.note = "no sensitivity at all in these tests: " + ent.identifiable_from
+            scores.append(cs)
+            continue
+        cands.append((ent.name, A, lo, hi))
+        scores.append(cs)
+    # noise: REML under the largest mean model [J, B, G, A_1..A_K], so that misfit any alternative or
+    # candidate describes is not called noise (without the candidates, the misfit of a user's
+    # tension-only effect became a 5.7 % curve-long "correlated error" and the effect was not found);
+    # the curve-level degrees of freedom this uses up are why the scatter has a prior (N4)
+    ns = NoiseStructure(P, base.pred, float(th["noise_dynamic_rate"]), float(th["noise_transient_strain"]),
+                        float(th["scatter_prior_percent"]) / 100.0, float(th["scatter_prior_dof"]))
+    X = orthonormal_span(np.column_stack([J, B, G] + [A for _, A, _, _ in cands]))
+    if progress:
+        progress("  noise model (REML) ...")
+    theta, nm, state = ns.fit(r, X)
+    Ls = ns.cholesky(theta)
+    W = Whitened(ns, Ls, r, J, B, G, cands)
+    obs = W.all_statistics()
+    df = {"lof": W.QA.shape[1], "lof_shared": W.QB.shape[1], "lof_pure": W.QG.shape[1]}
+    df.update({name: A.shape[1] for name, A, _, _ in cands})
+    if progress:
+        progress(f"  noise: {nm.text()}; bootstrap ({int(th['bootstrap_replicates'])} replicates) ...")
+    samples = bootstrap_statistics(ns, state, Ls, J, B, G, cands, int(th["bootstrap_replicates"]),
+                                   int(th["bootstrap_seed"]) + seed, int(th["bootstrap_fisher_steps"]))
+    # lack of fit
+    p_lof, pe_lof = tail_pvalue(obs["lof"], samples["lof"], df["lof"])
+    parts = {}
+    for key in ("lof_shared", "lof_pure"):
+        if df[key]:
+            parts[key] = dict(zip(("p_value", "p_bootstrap"), tail_pvalue(obs[key], samples[key], df[key])))
+            parts[key]["T"], parts[key]["df"] = obs[key], df[key]
+    fit = W.QA @ (W.QA.T @ W.e0)
+    share = np.array([float(np.sum(fit[b["idx"]] ** 2)) for b in ns.blocks])
     share = share / share.sum() if share.sum() > 0 else share
-    sigma_w = float(np.sqrt(rss1 / nu))
-    # white-noise level from neighbouring differences of the raw relative residual (robust)
-    d = []
-    for sl in P.slices:
-        rr = (base.r[sl] / np.where(P.w[sl] > 0, P.w[sl], 1.0))
-        if rr.size > 2:
-            d.append(np.diff(rr))
-    d = np.concatenate(d) if d else np.zeros(1)
-    sigma_hf = float(1.4826 * np.median(np.abs(d - np.median(d))) / np.sqrt(2))
-    return {"F": F, "p_value": p, "significant": bool(p < th["lof_alpha"]), "df": int(kk), "nu": int(nu),
-            "sigma_whitened": sigma_w, "noise_hf_percent": 100 * sigma_hf,
-            "rss_ratio": rss1 / rss0 if rss0 > 0 else 1.0,
-            "curve_share": {P.curves[k].test_id: float(share[k]) for k in range(len(P.curves))}}
+    used_curves = [c for k, c in enumerate(P.curves) if rows[P.slices[k]].any()]
+    lof = {"T": obs["lof"], "df": df["lof"], "p_value": p_lof, "p_bootstrap": pe_lof,
+           "p_chi2": float(stats.chi2.sf(obs["lof"], max(df["lof"], 1))),
+           "significant": bool(p_lof < th["lof_alpha"]), "parts": parts,
+           "rss_ratio": (W.rss0 - obs["lof"]) / W.rss0 if W.rss0 > 0 else 1.0,
+           "alternatives": {"shared": bnames, "replicate": gnames},
+           "curve_share": {c.test_id: float(s) for c, s in zip(used_curves, share)},
+           "pure_error": bool(G.shape[1] > 0)}
+    # candidates
+    by_name = {name: j for j, (name, *_r) in enumerate(W.cands)}
+    nc_all = len(entries)
+    for cs in scores:
+        if cs.effect not in by_name:
+            continue
+        j = by_name[cs.effect]
+        ent = next(e for e in entries if e.name == cs.effect)
+        T, u, Ap = W.candidate(j)
+        cs.T, cs.F = T, T / cs.k
+        cs.p_value, cs.p_bootstrap = tail_pvalue(T, samples[cs.effect], cs.k)
+        one = cs.k == 1 and ent.parameters[0].one_sided
+        cs.p_chi2 = float((0.5 if one else 1.0) * stats.chi2.sf(T, cs.k)) if T > 0 else 1.0
+        cs.log10_p = math.log10(max(cs.p_value, 1e-300))
+        cs.rss_ratio = (W.rss0 - T) / W.rss0 if W.rss0 > 0 else 1.0
+        cs.noncentrality = float(np.sum(Ap * Ap))
+        cs.identifiable = cs.noncentrality >= th["lambda_identifiable"] or cs.p_value < th["alpha"] / max(nc_all, 1)
+        lacking = missing_data(ent, P.testset)
+        if lacking:
+            cs.identifiable = False
+            cs.note = (f"not identifiable from these tests: the mechanism's own evidence is missing (needs {lacking}); "
+                       f"its signature here (noncentrality {cs.noncentrality:.3g}) could come from another mechanism")
+        elif not cs.identifiable:
+            cs.note = (f"not identifiable from these tests: even a typical magnitude changes the whitened "
+                       f"residual by a noncentrality of {cs.noncentrality:.2g} < {th['lambda_identifiable']:g} "
+                       f"once the baseline parameters have adjusted. Needs: {ent.identifiable_from}")
+        steps = [cp.typical - cp.null for cp in ent.parameters]
+        cs.psi_hat = {cp.name: float(cp.null + ui * s) for cp, ui, s in zip(ent.parameters, u, steps)}
+        d = Ap @ u if np.any(u != 0) else Ap.sum(axis=1)
+        cs.direction = d / max(np.linalg.norm(d), 1e-300)
+    ident = [cs for cs in scores if cs.identifiable and not cs.error]
+    if ident:
+        for cs, adj in zip(ident, holm([cs.p_value for cs in ident])):
+            cs.p_adjusted = float(adj)
+    scores.sort(key=lambda cs: (not (cs.identifiable and not cs.error), cs.log10_p, -cs.T))
+    return Analysis(scores, lof, nm.describe() | {"text": nm.text(), "reml": state["reml"]}, ns, Ls, W,
+                    {k: v for k, v in samples.items()}, df, parameter_se(P, base, ns, Ls))

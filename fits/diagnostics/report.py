@@ -22,6 +22,13 @@ def markdown(d: dict, figures: list[str]) -> str:
     L = [f"# Model-gap diagnosis: {d['testset']}", "",
          f"**Verdict: `{d['verdict']}`**" + (f" - missing effect **{d['top_effect']}**" if d["top_effect"] else ""), "",
          d.get("evidence") or "", ""]
+    if d.get("insufficient_data"):
+        L += ["## Why these data cannot be judged", ""] + [f"- {r}" for r in d["insufficient_data"]] + [""]
+        if d.get("notes"):
+            L += ["## Notes", ""] + [f"- {n}" for n in d["notes"]]
+        return "\n".join(L) + "\n"
+    if d.get("findings"):
+        L += ["## Findings", ""] + [f"- {f}" for f in d["findings"]] + [""]
     if d.get("ambiguous_with"):
         for a in d["ambiguous_with"]:
             L.append(f"- cannot be told apart from **{a['effect']}** with these tests (|cos| of the projected "
@@ -36,20 +43,42 @@ def markdown(d: dict, figures: list[str]) -> str:
                 f"{t['test']} (a typical magnitude differs there by {_f(t['difference_percent'], '.2f')} % from what "
                 f"the baseline parameters can imitate)" for t in s["tests"]))
         L.append("")
+    nz = d.get("noise") or {}
+    if nz:
+        L += ["## Noise found in the data", "",
+              f"{nz.get('text', '')} (REML estimate of the noise model; relative to each curve's mean stress).", "",
+              "| component | value |", "|---|---|",
+              f"| specimen-to-specimen scatter (per-curve scale) | {_f(nz.get('scatter_percent'), '.2f')} % |",
+              f"| correlated along the curve | {_f(nz.get('correlated_percent'), '.2f')} % over "
+              f"{_f(nz.get('correlation_length_strain'), '.3g')} strain |"]
+        for k, c in (nz.get("classes") or {}).items():
+            L.append(f"| {k}: white | {_f(c['white_percent'], '.2f')} % |")
+            L.append(f"| {k}: start transient (first {_f(nz.get('transient_strain'), '.2g')} strain) | "
+                     f"{_f(c['start_transient_percent'], '.2f')} % |")
+        L.append("")
     b = d["baseline"]
     lof = d["lack_of_fit"]
     L += ["## Baseline", "", f"free parameters: {', '.join(b['free'])}; training NMAD {_f(b['train_nmad'], '.2f')} %, "
           f"cross-validated NMAD {_f(b['cv_nmad'], '.2f')} % (groups: {', '.join(b['cv_groups'])}).", "",
-          f"Lack-of-fit test (smooth per-curve structure beyond the working noise): F = {_f(lof.get('F'))}, "
-          f"p = {_f(lof.get('p_value'))}; white-noise level from neighbouring differences "
-          f"{_f(lof.get('noise_hf_percent'), '.2g')} %.", ""]
+          f"Lack-of-fit test (structure consistent across conditions"
+          + (", and pure error from replicates" if lof.get("pure_error") else "") +
+          f", beyond the noise found): T = {_f(lof.get('T'))} on {lof.get('df')} degrees of freedom, "
+          f"p = {_f(lof.get('p_value'))} (bootstrap-calibrated; empirical bootstrap {_f(lof.get('p_bootstrap'))}, "
+          f"uncalibrated chi2 {_f(lof.get('p_chi2'))}).", ""]
+    for key, label in (("lof_shared", "shared across conditions"), ("lof_pure", "at replicated conditions (pure error)")):
+        part = (lof.get("parts") or {}).get(key)
+        if part:
+            L.append(f"- {label}: T = {_f(part['T'])} ({part['df']} df), p = {_f(part['p_value'])}")
+    L.append("")
     if b.get("warnings"):
         L += ["Fit warnings:", ""] + [f"- {w}" for w in b["warnings"]] + [""]
     L += ["## Ranking (score test from the baseline fit, then refit + cross-validation)", "",
-          "| effect | p-value | Holm p | CV error ratio | identifiable | predicted RSS ratio | note |", "|---|---|---|---|---|---|---|"]
+          "| effect | p-value | Holm p | refit p | CV error ratio | identifiable | predicted RSS ratio | note |",
+          "|---|---|---|---|---|---|---|---|"]
     for r in d["ranking"]:
-        L.append(f"| {r['effect']} | {_f(r['p_value'])} | {_f(r['p_adjusted'])} | {_f(r['cv_error_ratio'], '.3f')} | "
-                 f"{'yes' if r['identifiable'] else 'no'} | {_f(r['rss_ratio'], '.3f')} | {r.get('note') or ''} |")
+        L.append(f"| {r['effect']} | {_f(r['p_value'])} | {_f(r['p_adjusted'])} | {_f(r.get('p_refit'))} | "
+                 f"{_f(r['cv_error_ratio'], '.3f')} | {'yes' if r['identifiable'] else 'no'} | {_f(r['rss_ratio'], '.3f')} | "
+                 f"{r.get('note') or ''} |")
     L += ["", "## Error waterfall", "", "| model | train NMAD [%] | CV NMAD [%] | parameters |", "|---|---|---|---|"]
     for w in d["waterfall"]:
         L.append(f"| {w['model']} | {_f(w['train_nmad'], '.3f')} | {_f(w['cv_nmad'], '.3f')} | {w['n_params']} |")
@@ -61,6 +90,9 @@ def markdown(d: dict, figures: list[str]) -> str:
         w = d["where"]
         L += ["", "## Where the residual lives", "", "largest curve RMS residuals: " + ", ".join(
             f"{k} {_f(v, '.2f')} %" for k, v in w.get("curves_rms_percent", {}).items())]
+        share = sorted((lof.get("curve_share") or {}).items(), key=lambda kv: -kv[1])[:3]
+        if share:
+            L.append("share of the lack-of-fit structure: " + ", ".join(f"{k} {100 * v:.0f} %" for k, v in share))
         for c in w.get("cells", []):
             L.append(f"- eps_p {c['eps_p']}, log10 rate {c['log10_rate']:.0f}: mean residual {c['mean_residual_percent']:+.2f} % ({c['n']} points)")
     if d.get("notes"):
@@ -112,6 +144,11 @@ def write_outputs(diag, out, figures: bool = True) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     d = diag.to_dict()
     figs = []
+    if diag.insufficient or diag.baseline is None or not diag.steps:
+        d = to_jsonable(d)
+        (out / "diagnosis.json").write_text(json.dumps(d, indent=2) + "\n")
+        (out / "report.md").write_text(markdown(d, []))
+        return out
     try:
         df = atlas.feature_table(diag.problem, diag.baseline)
         d["where"] = atlas.worst_regions(df)

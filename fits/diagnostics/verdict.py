@@ -1,5 +1,6 @@
-"""Verdicts (``missing_effect``, ``adequate``, ``unexplained``) from the ranking, the confirmation
-refits and the lack-of-fit test, with the thresholds frozen in ``thresholds.json``."""
+"""Verdicts (``missing_effect``, ``adequate``, ``unexplained``, ``insufficient_data``) from the
+ranking, the confirmation refits and the lack-of-fit test, with the thresholds frozen in
+``thresholds.json`` (its SHA-256 is held by ``tests/fits/test_diagnostics_thresholds.py``)."""
 from __future__ import annotations
 
 import json
@@ -7,7 +8,9 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["load_thresholds", "decide", "THRESHOLDS_FILE"]
+__all__ = ["load_thresholds", "decide", "insufficient", "THRESHOLDS_FILE", "VERDICTS"]
+
+VERDICTS = ("missing_effect", "adequate", "unexplained", "insufficient_data")
 
 THRESHOLDS_FILE = Path(__file__).with_name("thresholds.json")
 
@@ -19,7 +22,13 @@ def load_thresholds(path=None, **override) -> dict:
     return th
 
 
-def decide(scores, confirmations: dict, lof: dict, th: dict) -> dict:
+def insufficient(reasons) -> dict:
+    """The verdict when the data cannot be judged; ``reasons`` say why, one line each."""
+    return {"verdict": "insufficient_data", "top_effect": None, "significant": [], "confirmed": [],
+            "ambiguous_with": [], "evidence": "cannot judge these data: " + "; ".join(reasons)}
+
+
+def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None = None) -> dict:
     """The verdict.
 
     * significant = identifiable candidates with Holm-adjusted score-test p < ``alpha``;
@@ -36,6 +45,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict) -> dict:
       ``ambiguity_cos`` with it, "cannot be told apart with these tests";
     * else ``unexplained`` if the misfit is significant (lack-of-fit test at ``lof_alpha`` or a
       significant but unconfirmed candidate), else ``adequate``.
+
+    Every p-value here is calibrated by the parametric bootstrap of the fitted noise (``ranking.py``).
     """
     sig = [s for s in scores if s.identifiable and not s.error and s.p_adjusted < th["alpha"]]
     m = max(len(confirmations), 1)
@@ -69,7 +80,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict) -> dict:
     elif lof.get("significant") or sig or confirmations:
         why = []
         if lof.get("significant"):
-            why.append(f"lack-of-fit test p = {lof['p_value']:.3g}")
+            why.append(f"lack-of-fit test p = {lof['p_value']:.3g}"
+                       + (" (pure error from replicates included)" if lof.get("pure_error") else ""))
         if confirmations:
             why.append("refitted but not confirmed (refit p / held-out ratio): " + ", ".join(
                 f"{e} ({c['p_refit']:.2g} / {c['cv_error_ratio']:.2f})" for e, c in confirmations.items()))
@@ -80,6 +92,6 @@ def decide(scores, confirmations: dict, lof: dict, th: dict) -> dict:
     else:
         out.update(verdict="adequate", top_effect=None,
                    evidence=(f"no candidate significant at {th['alpha']:g} (Holm) and no lack of fit "
-                             f"(p = {lof.get('p_value', 1.0):.3g}); residual noise ~ "
-                             f"{lof.get('noise_hf_percent', float('nan')):.2g} % (neighbouring differences)"))
+                             f"(p = {lof.get('p_value', 1.0):.3g}) beyond the noise found in the data"
+                             + (f" ({noise['text']})" if noise and noise.get("text") else "")))
     return out

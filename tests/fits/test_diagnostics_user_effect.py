@@ -10,14 +10,14 @@ from pathlib import Path
 import pytest
 
 import bcpmat
+sys.path.insert(0, str(Path(__file__).parent))  # the test helpers (diag_data)
+from diag_data import add_noise
 from fits.diagnostics import catalogue, diagnose
-from fits.hidden import add_noise
 from fits.synthetic import TestDesign, make_testset
 from fits.testset import save_testset
 
 ROOT = Path(__file__).resolve().parents[2]
 EFFECT_FILE = ROOT / "examples" / "user_effect" / "crazing.py"
-NST = 120
 FREE = ["mu_I", "tau_hat", "m", "q", "mu_N", "lambda_L_N", "f2"]
 
 
@@ -30,7 +30,7 @@ def _design(n=15):
 def crazing_set():
     bcpmat.load_effects_file(EFFECT_FILE)
     truth = bcpmat.presets.table2().with_effect("tension_crazing", file=str(EFFECT_FILE), a_cz=0.8)
-    clean = make_testset(truth, _design(), noise=0.0, n_steps=NST, name="crazing")
+    clean = make_testset(truth, _design(), noise=0.0, name="crazing")
     return add_noise(clean, 0.008, 0.004, 0.04, 5)
 
 
@@ -43,7 +43,7 @@ def test_user_effect_joins_catalogue():
 def test_user_effect_ranked_refitted_waterfall(crazing_set):
     start = bcpmat.presets.table2().replace(tau_hat=14.6e6)
     d = diagnose(crazing_set, start, free=FREE, candidates=["tension_crazing", "pressure_dependent_flow"],
-                 add=["tension_crazing"], thresholds={"refit_max_nfev": 100, "cv_max_nfev": 50}, n_steps=NST, progress=None)
+                 add=["tension_crazing"], progress=None)
     r = {x["effect"]: x for x in d.ranking()}
     assert r["tension_crazing"]["p_adjusted"] < 1e-3
     assert r["tension_crazing"]["cv_error_ratio"] is not None and r["tension_crazing"]["cv_error_ratio"] < 0.9
@@ -62,7 +62,7 @@ def test_cli_diagnose(crazing_set, tmp_path):
     out = tmp_path / "diag"
     cmd = [sys.executable, "-m", "bcp_cli", "diagnose", str(ts_dir), "--model", str(model), "--out", str(out),
            "--effects-file", str(EFFECT_FILE), "--candidates", "tension_crazing", "--add", "tension_crazing",
-           "--free", *FREE, "--n-steps", str(NST), "--no-figures"]
+           "--free", *FREE, "--no-figures"]
     res = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, timeout=400)
     assert res.returncode == 0, res.stderr[-2000:]
     d = json.loads((out / "diagnosis.json").read_text())
