@@ -258,11 +258,13 @@ def launch_summary(sim, monitor=None) -> dict:
 def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, max_time_ns=None, progress=None,
                        guess=None, snapshot_every_ns=None, **model):
     """The ball velocity whose launch gives the terminal velocity ``target`` [m/s] within ``tol``
-    (relative): secant steps on v_terminal(V_b), safeguarded by a bracket ``bracket`` x target,
-    from the first guess ``guess`` (default V_b = 2/3 target: v_terminal ~ 1.5 V_b for the Table 1
-    pad).  ``snapshot_every_ns``: field snapshots of every launch at that interval.  Returns
-    (V_b, summary, simulation).  Raises :class:`LaunchError` when the target cannot be reached
-    within the bracket."""
+    (relative), from the first guess ``guess`` (default V_b = 2/3 target: v_terminal ~ 1.5 V_b for
+    the Table 1 pad): secant steps until the target is bracketed, then regula falsi on the narrowest
+    sign change, kept off its ends (it converges even where v_terminal(V_b) is not monotone), all
+    within ``bracket`` x target.  ``snapshot_every_ns``: field snapshots of every launch at that
+    interval.  Returns (V_b, summary, simulation).  Raises :class:`LaunchError` naming every launch
+    tried when the target cannot be reached within the bracket, when v_terminal jumps across it
+    (no V_b gives it within ``tol``) or after ``max_evals`` launches."""
     v_t = _check_velocity(target)
     say = progress or (lambda *a: None)
     max_time_ns = DEFAULT_LAUNCH_MAX_TIME_NS if max_time_ns is None else max_time_ns
@@ -283,41 +285,48 @@ def find_ball_velocity(target, *, tol=0.005, bracket=(0.1, 10.0), max_evals=12, 
         return s["terminal_velocity_m_per_s"] - v_t
 
     lo_lim, hi_lim = bracket[0] * v_t, bracket[1] * v_t
-    x0 = min(max(float(guess) if guess is not None else 2.0 * v_t / 3.0, lo_lim), hi_lim)
-    f0 = launch(x0)
-    # a second point from the first's ratio (v_terminal is nearly proportional to V_b)
-    vt0 = f0 + v_t
-    x1 = min(max(x0 * v_t / max(vt0, 1e-9), lo_lim), hi_lim)
-    if abs(f0) <= tol * v_t:
-        s, sim = cache[x0]
-        return x0, s, sim
-    f1 = launch(x1) if x1 != x0 else f0
-    pts = [(x0, f0), (x1, f1)]
-    while len(cache) < max_evals:
+
+    def tried():
+        return ", ".join(f"{x:.5g} -> {f + v_t:.5g}" for x, f in sorted(pts))
+
+    pts, widths = [], []
+    x = min(max(float(guess) if guess is not None else 2.0 * v_t / 3.0, lo_lim), hi_lim)
+    while len(pts) < max_evals:
+        pts.append((x, launch(x)))
         best = min(pts, key=lambda p: abs(p[1]))
         if abs(best[1]) <= tol * v_t:
             s, sim = cache[best[0]]
             return best[0], s, sim
-        (xa, fa), (xb, fb) = pts[-2], pts[-1]
-        if fb == fa:
-            x = 0.5 * (xa + xb) if fa * fb < 0 else xb * (1.5 if fb < 0 else 0.67)
+        srt = sorted(pts)
+        brackets = [(a, b) for a, b in zip(srt, srt[1:]) if a[1] * b[1] < 0]
+        if brackets:
+            # the narrowest sign change: regula falsi, safeguarded towards the middle
+            (a, fa), (b, fb) = min(brackets, key=lambda ab: ab[1][0] - ab[0][0])
+            if b - a <= 1e-3 * b:
+                raise LaunchError(
+                    f"terminal velocity {v_t:g} m/s: the terminal velocity jumps from {fa + v_t:.4g} to "
+                    f"{fb + v_t:.4g} m/s between ball velocities {a:.5g} and {b:.5g} m/s (the bulging membrane hits "
+                    f"the particle a second time or not), so no ball velocity gives it within {tol:.1%} "
+                    f"(tried: {tried()})")
+            if widths and b - a > 0.5 * widths[-1]:
+                x = 0.5 * (a + b)   # regula falsi stalls on one side (a kink or a jump): bisect
+            else:
+                x = a - fa * (b - a) / (fb - fa)
+                x = min(max(x, a + 0.1 * (b - a)), b - 0.1 * (b - a))
+            widths.append(b - a)
         else:
-            x = xb - fb * (xb - xa) / (fb - fa)
-        neg = [p for p in pts if p[1] < 0]
-        pos = [p for p in pts if p[1] > 0]
-        if neg and pos:   # keep inside the bracket
-            lo = max(neg, key=lambda p: p[0])[0] if all(p[0] < q[0] for p in neg for q in pos) else None
-            a, b = sorted((max(neg, key=lambda p: p[1])[0], min(pos, key=lambda p: p[1])[0]))
-            if not (a < x < b):
-                x = 0.5 * (a + b)
-        if x <= lo_lim * 0.999 or x >= hi_lim * 1.001:
-            raise LaunchError(f"terminal velocity {v_t:g} m/s cannot be reached with a ball velocity in "
-                              f"[{lo_lim:.4g}, {hi_lim:.4g}] m/s (tried: " + ", ".join(
-                                  f"{p[0]:.4g} -> {p[1] + v_t:.4g}" for p in pts) + ")")
-        pts.append((x, launch(x)))
+            # no sign change yet: secant through the last two points (v_t is nearly proportional to
+            # V_b), or the proportional step from one point
+            (xa, fa), (xb, fb) = (pts[-2], pts[-1]) if len(pts) > 1 else ((0.0, -v_t), pts[-1])
+            x = xb - fb * (xb - xa) / (fb - fa) if fb != fa else xb * (1.5 if fb < 0 else 0.67)
+            if x <= lo_lim * (1 - 1e-9) or x >= hi_lim * (1 + 1e-9):
+                if (fb < 0 and xb >= hi_lim * (1 - 1e-9)) or (fb > 0 and xb <= lo_lim * (1 + 1e-9)):
+                    raise LaunchError(f"terminal velocity {v_t:g} m/s cannot be reached with a ball velocity in "
+                                      f"[{lo_lim:.4g}, {hi_lim:.4g}] m/s (tried: {tried()})")
+                x = min(max(x, lo_lim), hi_lim)
     best = min(pts, key=lambda p: abs(p[1]))
     raise LaunchError(f"terminal velocity {v_t:g} m/s not reached within {tol:.1%} after {max_evals} launches "
-                      f"(closest: ball {best[0]:.4g} m/s -> {best[1] + v_t:.4g} m/s)")
+                      f"(closest: ball {best[0]:.4g} m/s -> {best[1] + v_t:.4g} m/s; tried: {tried()})")
 
 
 def impact_after_launch(launch_sim, *, substrate=None, adhesion=None, friction=DEFAULT_FRICTION, gap_factor=0.01,

@@ -169,6 +169,37 @@ def test_find_ball_velocity_reaches_the_target():
     assert s["ball_velocity_m_per_s"] == vb
 
 
+def _fake_launches(monkeypatch, v_of_vb):
+    """Replace the launch by a function v_t(V_b) (the root finder's logic alone)."""
+    import impact.launch as L
+    calls = []
+    monkeypatch.setattr(L, "launch_model", lambda vb, **kw: vb)
+    monkeypatch.setattr(L, "run_launch", lambda sim, *a, **k: None)
+
+    def summary(vb, mon):
+        calls.append(vb)
+        return {"separated": True, "terminal_velocity_m_per_s": v_of_vb(vb), "deformation_ratio": 0.0,
+                "wall_time_s": 0.0, "ball_velocity_m_per_s": vb}
+    monkeypatch.setattr(L, "launch_summary", summary)
+    return calls
+
+
+def test_root_finder_converges_on_a_non_monotone_map(monkeypatch):
+    """v_t(V_b) with a dip (a second membrane contact that comes and goes): regula falsi on the
+    narrowest sign change still reaches the target."""
+    calls = _fake_launches(monkeypatch, lambda vb: 1.6 * vb + 60.0 * math.sin(vb / 7.0))
+    vb, s, _ = find_ball_velocity(550.0, tol=0.002)
+    assert s["terminal_velocity_m_per_s"] == pytest.approx(550.0, rel=0.002) and len(calls) <= 12
+
+
+def test_root_finder_reports_a_jump_across_the_target(monkeypatch):
+    """v_t jumps from 560 to 760 m/s at V_b = 322 m/s: no ball velocity gives 600 m/s; the error
+    says so and names the jump."""
+    _fake_launches(monkeypatch, lambda vb: 1.74 * vb if vb < 322.0 else 2.36 * vb)
+    with pytest.raises(LaunchError, match=r"jumps from 56\d(\.\d+)? to 7\d\d(\.\d+)? m/s between ball velocities 32[12]"):
+        find_ball_velocity(600.0, tol=0.005, max_evals=20)
+
+
 def test_hand_off_carries_the_whole_state(coarse_launch):
     """The impact model starts with the launched particle: the same velocities, stresses, every
     kernel state variable, eps_p, temperature and plastic work; positions translated rigidly so
