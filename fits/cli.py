@@ -10,6 +10,8 @@ import re
 
 from bcpmat.errors import InputError
 
+from .cli_args import parse_bounds, parse_pairs
+
 __all__ = ["register"]
 
 
@@ -46,24 +48,6 @@ def _register_fit(subparsers) -> None:
     p.set_defaults(handler=_run_fit)
 
 
-def _pairs(items, what, conv):
-    out = {}
-    for it in items:
-        if "=" not in it:
-            raise InputError(f"{what} must look like NAME=VALUE, got {it!r}")
-        k, v = it.split("=", 1)
-        try:
-            out[k.strip()] = conv(v.strip())
-        except ValueError:
-            raise InputError(f"{what} {it!r}: cannot read the value {v!r}") from None
-    return out
-
-
-def _bounds(text):
-    lo, hi = text.split(":")
-    return float(lo), float(hi)
-
-
 def _run_fit(args) -> int:
     from pathlib import Path
 
@@ -78,8 +62,8 @@ def _run_fit(args) -> int:
     start = MaterialParameters.from_json(args.start) if args.start else bcpmat.presets.get_preset(args.preset)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    cal = Calibration(ts, start, args.free, bounds=_pairs(args.bound, "--bound", _bounds),
-                      expr=_pairs(args.expr, "--expr", str), weights=_pairs(args.weight, "--weight", float),
+    cal = Calibration(ts, start, args.free, bounds=parse_pairs(args.bound, "--bound", parse_bounds),
+                      expr=parse_pairs(args.expr, "--expr", str), weights=parse_pairs(args.weight, "--weight", float),
                       workers=args.workers, checkpoint=out / "checkpoint.json", resume=args.resume, progress=10)
     print(f"fitting {len(args.free)} parameters to {len(ts)} curves of {ts.name} ({args.method}) ...", flush=True)
     kws = {"max_nfev": args.max_nfev} if args.max_nfev else {}

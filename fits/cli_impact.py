@@ -9,6 +9,8 @@ import argparse
 
 from bcpmat.errors import InputError
 
+from .cli_args import parse_bounds, parse_pairs
+
 __all__ = ["register"]
 
 
@@ -50,24 +52,6 @@ def register(subparsers) -> None:
     p.set_defaults(handler=_run)
 
 
-def _pairs(items, what, conv):
-    out = {}
-    for it in items:
-        if "=" not in it:
-            raise InputError(f"{what} must look like NAME=VALUE, got {it!r}")
-        k, v = it.split("=", 1)
-        try:
-            out[k.strip()] = conv(v.strip())
-        except ValueError:
-            raise InputError(f"{what} {it!r}: cannot read the value {v!r}") from None
-    return out
-
-
-def _bounds(text):
-    lo, hi = text.split(":")
-    return float(lo), float(hi)
-
-
 def _run(args) -> int:
     from pathlib import Path
 
@@ -105,8 +89,8 @@ def _run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     cal = ImpactCalibration(exps, start, args.params, model=model, targets=args.targets,
-                            target_weights=_pairs(args.target_weight, "--target-weight", float),
-                            bounds=_pairs(args.bound, "--bound", _bounds), curves=curves, curve_std=args.curve_std,
+                            target_weights=parse_pairs(args.target_weight, "--target-weight", float),
+                            bounds=parse_pairs(args.bound, "--bound", parse_bounds), curves=curves, curve_std=args.curve_std,
                             workers=args.workers, checkpoint=args.checkpoint or out / "checkpoint.json",
                             resume=args.resume, progress=1)
     print(f"fitting {', '.join(args.params)} to {len(cal.rows)} impact targets of {len(cal.used)} experiments "
