@@ -334,12 +334,14 @@ def make_testset(trial: Trial, noisy: bool = True):
 # ------------------------------------------------------------------------------ plan
 def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     """The seeded plans.  ``final``: 84 nulls, every alternative form 6 times (54), every novel effect
-    8 times (24), 8 two-hidden trials: 170 trials, seeds 50000+.  ``dev``: a development set with other
-    seeds (20000+): 30 nulls, each alternative form twice, each novel effect twice, 2 two-hidden.
-    ``quick``: a ~10-minute subset of ``final`` (12 nulls, one of each alternative form and novel effect)."""
-    if which == "final":
+    8 times (24), 8 two-hidden trials: 170 trials, seeds 60000+.  ``final_run1``: the same plan on seeds
+    50000+ (the first final run, interrupted when the PMMA tutorial exposed a refit bug, see
+    docs/diagnostics.md).  ``dev``: a development set with other seeds (20000+): 30 nulls, each
+    alternative form twice, each novel effect twice, 2 two-hidden.  ``quick``: a ~10-minute subset of
+    ``final`` (12 nulls, one of each alternative form and novel effect)."""
+    if which in ("final", "final_run1"):
         specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
-        seed0 = 50000
+        seed0 = 60000 if which == "final" else 50000
     elif which == "dev":
         specs = ["null"] * 30 + [f"alt:{a}" for a in sorted(ALT)] * 2 + [f"novel:{n}" for n in NOVEL] * 2 + ["two"] * 2
         seed0 = 20000

@@ -211,6 +211,13 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
             # a group the candidate cannot predict (its refit fails there) counts against it
             ratios.append(a / b if np.isfinite(a) else math.inf)
     out = an.lr_test(P, M, effect)
+    ob, om = base.fit_info.get("objective"), M.fit_info.get("objective")
+    if ob is not None and om is not None and np.isfinite(ob) and np.isfinite(om) and om > ob * (1 + 1e-9):
+        # a nested model that fits worse than the baseline did not converge to its optimum (its
+        # Gauss-Newton step would otherwise be credited to the effect: the PMMA tutorial's viscous
+        # network read p = 1.7e-8 with a training NMAD of 2.89 % against the baseline's 2.46 %)
+        out.update(T_refit=0.0, p_refit=1.0, p_refit_bootstrap=1.0, rss_ratio_refit=1.0,
+                   note=f"the refit ended above the baseline's objective ({om:.4g} > {ob:.4g}): not better")
     out.update({"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
                 "cv_error_ratio": float(np.median(ratios)) if ratios else float("nan"),
                 "cv_nmad_ratio": cvm["cv_nmad"] / cvb["cv_nmad"] if cvb["cv_nmad"] > 0 else float("nan"),
@@ -220,12 +227,13 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
 
 
 def _fmt(v: float, se: float | None = None) -> str:
-    def one(x):
-        a = abs(x)
-        if a >= 1e6:
-            return f"{x / 1e6:.4g} MPa" if a < 1e12 else f"{x:.4g}"
-        return f"{x:.3g}"
-    return one(v) + (f" ± {one(se).replace(' MPa', '')}" if se is not None and np.isfinite(se) else "")
+    """A value (with its standard error) for the findings: stresses and moduli in MPa, others plain."""
+    mpa = abs(v) >= 1e6
+    x = v / 1e6 if mpa else v
+    out = f"{x:.4g}" if mpa else f"{x:.3g}"
+    if se is not None and np.isfinite(se):
+        out += f" ± {(se / 1e6 if mpa else se):.2g}"
+    return out + (" MPa" if mpa else "")
 
 
 def _findings(user: MaterialParameters, base, an, conf, verdict, th) -> list[str]:
@@ -299,6 +307,8 @@ def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user
         cvm = cv_nmad(P, M, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
         models[s.effect] = M
         conf[s.effect] = _confirmation(P, an, base, cvb, M, cvm, s.effect)
+        if conf[s.effect].get("note"):
+            s.note = (s.note + "; " if s.note else "") + conf[s.effect]["note"]
         if cvm["failed"]:
             s.note = (s.note + "; " if s.note else "") + "held-out prediction failed on " + "; ".join(
                 f"{k}: {v}" for k, v in cvm["failed"].items())
