@@ -82,9 +82,10 @@ def test_missing_effect_verdict(missing, tmp_path):
     assert missing.verdict == "missing_effect"
     assert missing.top_effect == "pressure_dependent_flow"
     r = {x["effect"]: x for x in missing.ranking()}
-    # measured: Holm p 1.8e-3 (bootstrap-calibrated against the fitted noise), refit p ~1e-10
+    # measured at 2adb7c9: Holm p 1.4e-3 (bootstrap-calibrated against the fitted noise), refit
+    # likelihood-ratio p 9.3e-4; confirmation needs p_refit < alpha / m = 0.005 / 2
     assert r["pressure_dependent_flow"]["p_adjusted"] < 5e-3
-    assert r["pressure_dependent_flow"]["p_refit"] < 1e-4
+    assert r["pressure_dependent_flow"]["p_refit"] < 2.5e-3
     assert r["pressure_dependent_flow"]["cv_error_ratio"] < 0.8
     wf = missing.waterfall
     assert [w["model"] for w in wf] == ["baseline", "+pressure_dependent_flow"]

@@ -78,8 +78,8 @@ def test_cohesive_springs_enter_the_stable_time_step(monkeypatch):
         return d, n, 1e300, ncl
 
     monkeypatch.setattr(solver, "cohesive_contact_kernel", no_limit)
-    with pytest.raises(MeshInversionError):
-        punch(20.0, delta_f=2e-9, t_end=20e-9, mode="perfect")
+    with pytest.raises(MeshInversionError), pytest.warns(solver.EnergyBalanceWarning):
+        punch(20.0, delta_f=2e-9, t_end=20e-9, mode="perfect")   # the balance breaks before the mesh inverts
 
 
 def test_bonded_300_ms_impact_energy_balance_and_summary():
