@@ -219,6 +219,9 @@ def summarise(rows):
     nov = [r for r in rows if r["kind"] == "novel"]
     out["novel_unexplained"] = _rate(nov, lambda r: r["verdict"] == "unexplained")
     out["novel_wrong_name"] = _rate(nov, lambda r: r["verdict"] == "missing_effect")
+    novd = [r for r in nov if r["detectable"]]   # secondary figures: the goal above counts every novel trial
+    out["novel_detectable_unexplained"] = _rate(novd, lambda r: r["verdict"] == "unexplained")
+    out["novel_detectable_wrong_name"] = _rate(novd, lambda r: r["verdict"] == "missing_effect")
     out["novel_by_effect"] = {e: {v: sum(1 for r in nov if r["hidden"][0][0] == e and r["verdict"] == v)
                                   for v in ("adequate", "unexplained", "missing_effect", "insufficient_data")}
                               for e in sorted({r["hidden"][0][0] for r in nov})}
@@ -253,7 +256,7 @@ def summarise(rows):
         elif r["kind"] == "two":
             label = "two: " + "+".join(h[0] for h in r["hidden"])
         elif r["kind"] == "novel":
-            label = "novel: " + r["hidden"][0][0]
+            label = "novel: " + r["hidden"][0][0] + ("" if r["detectable"] else " (not detectable)")
         else:
             label = "null"
         col = r["top_effect"] or r["verdict"]
@@ -283,6 +286,8 @@ def print_summary(s):
           + _fmt_rate(s["detectable_wrong_name"]))
     print("novel effects unexplained (goal >= 70 %): " + _fmt_rate(s["novel_unexplained"]))
     print("novel effects given a catalogue name (goal <= 20 %): " + _fmt_rate(s["novel_wrong_name"]))
+    print("   detectable novel effects only: unexplained " + _fmt_rate(s["novel_detectable_unexplained"])
+          + "; given a catalogue name " + _fmt_rate(s["novel_detectable_wrong_name"]))
     print(f"   by effect: {s['novel_by_effect']}")
     print("two hidden, top effect one of them: " + _fmt_rate(s["two_top_in_hidden"]))
     m = s["median_cv_error_ratio_confirmed"]
