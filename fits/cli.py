@@ -102,7 +102,7 @@ def _register_diagnose(subparsers) -> None:
     p.add_argument("--auto", action="store_true", help="greedy forward selection until nothing passes")
     p.add_argument("--free", nargs="+", default=None, metavar="NAME",
                    help="baseline free parameters (default: mu_I tau_hat m mu_N lambda_L_N, + q when q != 0 with two "
-                        "or more temperatures, + f1 f2 e1 e2 when yield evolution is on, + active effects' parameters; "
+                        "or more temperatures or adiabatic tests with beta > 0, + f1 f2 e1 e2 when yield evolution is on, + active effects' parameters; "
                         "a base effect at its null - q = 0, beta = 0, f1 = f2 = 1 - is tested as a candidate instead)")
     p.add_argument("--effects-file", action="append", default=[], metavar="FILE.py",
                    help="a user's effects file; its effects join the catalogue (repeatable)")

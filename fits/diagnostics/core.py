@@ -85,10 +85,16 @@ def check_data(testset, th: dict) -> list[str]:
             reasons.append(f"no two curves overlap in strain by {need:g} or more (ranges: {rng}): without a common "
                            "strain range a misfit cannot be told from curve-to-curve noise")
     groups = testset.replicate_groups() if hasattr(testset, "replicate_groups") else {}
+    usable = {c.test_id for c, _ in used}
     for g, ids in groups.items():
+        n_used = sum(1 for i in ids if i in usable)
         if len(ids) < 2:
             reasons.append(f"replicate group {g!r} holds a single curve ({ids[0]}): a replicate group needs two or "
                            "more curves at one condition (add its replicates or clear its replicate_group)")
+        elif n_used < 2:
+            # the pure-error basis (ranking.replicate_basis) counts only curves that carry weight
+            reasons.append(f"replicate group {g!r} has {n_used} curve(s) with positive weight ({', '.join(ids)}): "
+                           "a replicate group needs two or more weighted curves at one condition")
     return reasons
 
 
@@ -285,9 +291,18 @@ def _refit(P, base, ent, score, user, th):
     return best, err
 
 
+class NoiseEstimateError(DiagnosisError):
+    """The noise model and the tests on it cannot be computed from the residuals (a singular solve)."""
+
+
 def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user=None):
     ents = _candidates(base.params, (), only)
-    an = analyse(P, base, ents, th, progress=progress, seed=seed)
+    try:
+        an = analyse(P, base, ents, th, progress=progress, seed=seed)
+    except np.linalg.LinAlgError as exc:
+        raise NoiseEstimateError(
+            f"the noise model and the score tests cannot be computed from the residuals of {base.name!r} ({exc}): "
+            "too few points for the fitted parameters") from exc
     scores, lof = an.scores, an.lof
     cvb = cv_nmad(P, base, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
     conf, models = {}, {}
@@ -394,8 +409,11 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
     say(f"baseline NMAD {base.train_nmad:.2f} %; ranking the catalogue ...")
     try:
         steps = [_round(P, base, th, cv_mode, progress, suggest, candidates, 0, params)]
-    except np.linalg.LinAlgError as exc:
-        reason = f"the noise model cannot be estimated from these residuals ({exc}): too few points for the fitted parameters"
+    except (NoiseEstimateError, np.linalg.LinAlgError) as exc:
+        reason = str(exc) if isinstance(exc, NoiseEstimateError) else (
+            f"a linear solve failed in the first ranking round (the baseline's held-out refits or a candidate's "
+            f"confirmation: {exc}): too few points for the fitted parameters")
+        say(f"insufficient data: {reason}")
         return Diagnosis(testset, P, th, base, [], [], [], time.perf_counter() - t0, [], [reason])
     wf = [{"model": "baseline", "train_nmad": base.train_nmad, "cv_nmad": steps[0].cv["cv_nmad"], "n_params": base.n_params}]
     added = []
@@ -437,7 +455,13 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
             added.append(M)
             cur = M
             say(f"auto: added {eff} (CV NMAD {cvm['cv_nmad']:.2f} %); ranking again ...")
-            st = _round(P, cur, th, cv_mode, progress, suggest, candidates, len(steps), None)
+            try:
+                st = _round(P, cur, th, cv_mode, progress, suggest, candidates, len(steps), None)
+            except (NoiseEstimateError, np.linalg.LinAlgError) as exc:
+                notes.append(f"auto: the ranking round after adding {eff} could not be computed ({exc}); "
+                             "forward selection stopped there")
+                say(notes[-1])
+                break
             steps.append(st)
     elif not add and steps[0].verdict["verdict"] == "missing_effect":
         eff = steps[0].verdict["top_effect"]

@@ -51,6 +51,10 @@ def markdown(d: dict, figures: list[str]) -> str:
               f"| specimen-to-specimen scatter (per-curve scale) | {_f(nz.get('scatter_percent'), '.2f')} % |",
               f"| correlated along the curve | {_f(nz.get('correlated_percent'), '.2f')} % over "
               f"{_f(nz.get('correlation_length_strain'), '.3g')} strain |"]
+        if nz.get("converged") is False:
+            L[-4:-4] = [f"**The noise fit did not converge**: the REML iteration stopped at its limit "
+                        f"({nz.get('iterations')} iterations) without meeting its tolerance; the components below "
+                        "are its last iterate.", ""]
         for k, c in (nz.get("classes") or {}).items():
             L.append(f"| {k}: white | {_f(c['white_percent'], '.2f')} % |")
             L.append(f"| {k}: start transient (first {_f(nz.get('transient_strain'), '.2g')} strain) | "
@@ -120,7 +124,7 @@ def plot_waterfall(wf, path):
     plt.close(fig)
 
 
-def plot_ranking(ranking, path):
+def plot_ranking(ranking, path, alpha):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -130,8 +134,8 @@ def plot_ranking(ranking, path):
     names = [r["effect"] for r in ranking][::-1]
     v = [-math.log10(max(r["p_adjusted"], 1e-300)) if r["identifiable"] else 0.0 for r in ranking][::-1]
     ax.barh(names, v, color=["C0" if r["identifiable"] else "0.7" for r in ranking][::-1])
-    ax.axvline(2, color="r", lw=0.8, ls="--")
-    ax.set_xlabel("-log10 Holm-adjusted p (grey: not identifiable)")
+    ax.axvline(-math.log10(alpha), color="r", lw=0.8, ls="--")   # the frozen family-wise level
+    ax.set_xlabel(f"-log10 Holm-adjusted p (dashed: alpha = {alpha:g}; grey: not identifiable)")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -159,7 +163,7 @@ def write_outputs(diag, out, figures: bool = True) -> Path:
             atlas.plot_features(df, out / "atlas_features.png", "baseline residuals vs state variables")
             atlas.plot_heatmap(df, out / "atlas_heatmap.png")
             plot_waterfall(d["waterfall"], out / "waterfall.png")
-            plot_ranking(d["ranking"], out / "ranking.png")
+            plot_ranking(d["ranking"], out / "ranking.png", float(diag.thresholds["alpha"]))
             figs = ["atlas_curves.png", "atlas_features.png", "atlas_heatmap.png", "ranking.png", "waterfall.png"]
     except Exception as exc:  # noqa: BLE001 - the JSON is written regardless
         d.setdefault("notes", []).append(f"figures failed: {exc}")

@@ -51,6 +51,17 @@ def test_replicate_group_of_one(tmp_path):
     assert json.loads((out / "diagnosis.json").read_text())["insufficient_data"]
 
 
+def test_replicate_group_with_one_weighted_member():
+    """A group of two whose second member carries no weight has no pure error (the replicate basis
+    counts weighted curves only): refused like a group of one, naming the members."""
+    b = _curve("b", 1e-3, group="g1")
+    b.weight = 0.0
+    ts = TestSet("reps", None, [_curve("a", 1e-3, group="g1"), b, _curve("c", 1e-1)])
+    r = check_data(ts, load_thresholds())
+    assert r == ["replicate group 'g1' has 1 curve(s) with positive weight (a, b): a replicate group needs two "
+                 "or more weighted curves at one condition"]
+
+
 def test_zero_weight_curves_do_not_count():
     c = _curve("b", 1e-1)
     c.weight = 0.0
@@ -85,3 +96,19 @@ def test_cli_insufficient_data_is_one_verdict_line(tmp_path):
     assert res.returncode == 0, res.stderr[-2000:]
     assert "verdict: insufficient_data" in res.stdout.splitlines()
     assert json.loads((tmp_path / "out" / "diagnosis.json").read_text())["verdict"] == "insufficient_data"
+
+
+def test_singular_noise_estimate_is_named(monkeypatch):
+    """A singular solve while the noise model is estimated is `insufficient_data` naming that step (not
+    a traceback, and not mislabelled when it happens elsewhere)."""
+    import fits.diagnostics.core as core
+
+    def singular(*a, **k):
+        raise np.linalg.LinAlgError("Matrix is not positive definite")
+
+    monkeypatch.setattr(core, "analyse", singular)
+    ts = TestSet("ok", None, [_curve("a", 1e-3), _curve("b", 1e-1)])
+    d = diagnose(ts, bcpmat.presets.table2(), free=["tau_hat"], refit_baseline=False, progress=None, suggest=False)
+    assert d.verdict == "insufficient_data"
+    assert d.insufficient == ["the noise model and the score tests cannot be computed from the residuals of "
+                              "'baseline' (Matrix is not positive definite): too few points for the fitted parameters"]

@@ -105,6 +105,17 @@ def test_adequate_verdict(null):
     assert len(null.waterfall) == 1
 
 
+def test_report_says_what_noise_was_found_and_when_its_fit_did_not_converge(null):
+    from fits.diagnostics.report import markdown
+    d = null.to_dict()
+    d["noise"].update(converged=True, iterations=12)
+    md = markdown(d, [])
+    assert "## Noise found in the data" in md and "specimen-to-specimen scatter" in md
+    assert "did not converge" not in md
+    d["noise"].update(converged=False, iterations=60)   # this set's own fit stops at the limit (measured)
+    assert "**The noise fit did not converge**: the REML iteration stopped at its limit (60 iterations)" in markdown(d, [])
+
+
 @pytest.fixture(scope="module")
 def novel():
     load_novel_effects()
