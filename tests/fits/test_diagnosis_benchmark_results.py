@@ -1,0 +1,53 @@
+"""The final diagnosis-benchmark run that docs/diagnostics.md ("Results of the final run") quotes:
+its committed raw trials, summarised by the runner's own summary code, give exactly the figures in
+the docs, every trial ran at one commit, and the plan is complete.  A rerun that changes a figure
+fails here until the docs are updated with it."""
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+RES = ROOT / "benchmarks" / "results" / "diagnostics_v2"
+sys.path.insert(0, str(ROOT / "benchmarks" / "diagnosis_benchmark"))
+
+
+@pytest.fixture(scope="module")
+def summary():
+    import generator
+    import run
+
+    rows = run.load_rows(RES)
+    plan = generator.trial_plan("final")
+    assert sorted(rows) == sorted(p[0] for p in plan)                       # 170 trials, none missing
+    assert {r["commit"][:7] for r in rows.values()} == {"2adb7c9"}
+    return run.summarise([rows[p[0]] for p in plan])
+
+
+def _kn(x):
+    return x["k"], x["n"]
+
+
+def test_the_figures_the_docs_quote(summary):
+    s = summary
+    assert s["n_trials"] == 170
+    assert _kn(s["null_false_missing_effect"]) == (0, 84)
+    assert _kn(s["null_false_unexplained"]) == (2, 84)
+    assert _kn(s["null_false_either"]) == (2, 84) and s["null_false_either"]["ci95"][1] == pytest.approx(0.083, abs=5e-4)
+    assert _kn(s["detectable_top1"]) == (17, 30)
+    assert _kn(s["detectable_wrong_name"]) == (5, 30)
+    assert _kn(s["all_alt_top1"]) == (20, 54)
+    assert _kn(s["novel_unexplained"]) == (7, 24)
+    assert _kn(s["novel_wrong_name"]) == (3, 24)
+    assert _kn(s["novel_detectable_unexplained"]) == (3, 7) and _kn(s["novel_detectable_wrong_name"]) == (2, 7)
+    assert _kn(s["two_top_in_hidden"]) == (2, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.434, abs=5e-4) and s["n_confirmed"] == 32
+
+
+def test_the_committed_summary_is_the_trials_summary(summary):
+    on_file = json.loads((RES / "summary.json").read_text())
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "novel_wrong_name", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(summary[k], default=float)), k
