@@ -5,6 +5,7 @@ fails here until the docs are updated with it."""
 from __future__ import annotations
 
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -17,8 +18,13 @@ sys.path.insert(0, str(ROOT / "benchmarks" / "diagnosis_benchmark"))
 
 @pytest.fixture(scope="module")
 def summary():
-    import generator
-    import run
+    env = dict(os.environ)
+    try:   # the runner pins BLAS/numba threads to 1 at import (for its own processes): not for this one
+        import generator
+        import run
+    finally:
+        os.environ.clear()
+        os.environ.update(env)
 
     rows = run.load_rows(RES)
     plan = generator.trial_plan("final")
