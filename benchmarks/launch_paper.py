@@ -25,7 +25,7 @@ import subprocess
 import time
 from pathlib import Path
 
-from bcpmat.jsonable import to_jsonable
+from bcpmat.jsonable import write_json
 
 RESULTS = Path(__file__).resolve().parent / "results" / "launch_paper.json"
 PAPER = {"R_D_400": (0.33, 0.02), "max_eps_p_launch": {100: 0.05, 300: 0.49, 500: 1.08},
@@ -47,10 +47,7 @@ def _load():
 
 
 def _save(res):
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    tmp = RESULTS.with_suffix(".tmp")
-    tmp.write_text(json.dumps(to_jsonable(res), indent=1))
-    tmp.replace(RESULTS)
+    write_json(RESULTS, res)
 
 
 def _pick(d, keys):

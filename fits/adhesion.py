@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 from bcpmat.errors import BcpError, InputError
-from bcpmat.jsonable import to_jsonable
+from bcpmat.jsonable import to_jsonable, write_json
 from bcpmat.pool import process_pool
 
 __all__ = ["AdhesionFitError", "SearchSettings", "find_gc", "required_gc", "fit_eq19", "direct_fit",
@@ -316,9 +316,7 @@ def _target_task(task):
     except Exception as exc:  # noqa: BLE001 - recorded; the other targets go on
         res = {"test_id": target.test_id, "velocity_m_per_s": target.velocity, "region": target.region,
                "status": "failed", "error": f"{type(exc).__name__}: {exc}"}
-    tmp = Path(path).with_suffix(f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(to_jsonable(res), indent=1))
-    os.replace(tmp, path)
+    write_json(path, res)
     return res
 
 
@@ -447,7 +445,7 @@ def calibrate_adhesion(testset, material, out, *, adhesion="table3", divisions=6
                     say(f"direct fit of region {reg} from the two-stage estimate ...")
                     direct_res[reg] = direct_fit(list(testset), reg, template, model, two_stage[reg], executor,
                                                  direct_max_nfev, settings.e_std, say)
-                    path.write_text(json.dumps(to_jsonable(direct_res[reg]), indent=1))
+                    write_json(path, direct_res[reg])
                 if direct_res[reg].get("c1") is not None:
                     fits[reg] = dict(two_stage[reg], **{k: direct_res[reg][k] for k in
                                                         ("c1", "c2", "c3", "c1_stderr", "c2_stderr", "c3_stderr")},

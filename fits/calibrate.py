@@ -26,6 +26,7 @@ import numpy as np
 import pandas as pd
 
 import bcpmat
+from bcpmat.jsonable import write_json
 from bcpmat.errors import BcpError
 from bcpmat.pool import process_pool
 from bcpmat.params import MaterialParameters
@@ -276,10 +277,7 @@ class Calibration:
         if cost < self.best[0]:
             self.best = (cost, {k: lmparams[k].value for k in self.free})
             if self.checkpoint:
-                self.checkpoint.parent.mkdir(parents=True, exist_ok=True)
-                tmp = self.checkpoint.with_suffix(".tmp")
-                tmp.write_text(json.dumps({"cost": cost, "nfev": self.nfev, "values": self.best[1]}, indent=1))
-                tmp.replace(self.checkpoint)
+                write_json(self.checkpoint, {"cost": cost, "nfev": self.nfev, "values": self.best[1]})
         if self.progress and self.nfev % self.progress == 0:
             print(f"  evaluation {self.nfev:5d}: cost {cost:.4e} (best {self.best[0]:.4e})", flush=True)
         return r

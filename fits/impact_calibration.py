@@ -49,6 +49,7 @@ import lmfit
 import numpy as np
 import pandas as pd
 
+from bcpmat.jsonable import write_json
 from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters, ParameterError
 from bcpmat.pool import process_pool
@@ -548,11 +549,8 @@ class ImpactCalibration:
     def _write_checkpoint(self, cost):
         if not self.checkpoint:
             return
-        self.checkpoint.parent.mkdir(parents=True, exist_ok=True)
-        tmp = self.checkpoint.with_suffix(".tmp")
-        tmp.write_text(json.dumps({"cost": cost, "nfev": self.nfev, "values": self.best[1],
-                                   "ball_velocities": self.ball_velocities}, indent=1))
-        tmp.replace(self.checkpoint)
+        write_json(self.checkpoint, {"cost": cost, "nfev": self.nfev, "values": self.best[1],
+                                     "ball_velocities": self.ball_velocities})
 
     def _n_res(self) -> int:
         n = sum(r[2].size if r[1] == "profile" else 1 for r in self.rows)

@@ -33,7 +33,7 @@ import numpy as np
 
 from bcpmat.errors import InputError
 from bcpmat.pool import process_pool
-from bcpmat.jsonable import to_jsonable
+from bcpmat.jsonable import write_json
 
 __all__ = ["parse_velocities", "run_sweep", "SWEEP_COLUMNS", "bonding_window", "T_G_PS"]
 
@@ -99,21 +99,15 @@ def _run_one(task: dict) -> dict:
         s["wall_time_s"] = time.perf_counter() - t0
         row = _row(v, s, task.get("refinement", ""))
         s["_refinement"] = task.get("refinement", "")
-        _write_json(rdir / "summary.json", {k: val for k, val in s.items() if k != "files"})
+        write_json(rdir / "summary.json", {k: val for k, val in s.items() if k != "files"})
         (rdir / "failed.json").unlink(missing_ok=True)
         return row
     except Exception as exc:  # noqa: BLE001 - recorded, and the sweep goes on
         err = {"velocity_m_per_s": v, "error": f"{type(exc).__name__}: {exc}",
                "traceback": traceback.format_exc(), "wall_time_s": time.perf_counter() - t0}
-        _write_json(rdir / "failed.json", err)
+        write_json(rdir / "failed.json", err)
         return {"velocity_m_per_s": v, "status": "failed", "error": err["error"],
                 "wall_time_s": err["wall_time_s"], "refinement": task.get("refinement", "")}
-
-
-def _write_json(path: Path, obj) -> None:
-    tmp = path.with_suffix(path.suffix + f".tmp{os.getpid()}")
-    tmp.write_text(json.dumps(to_jsonable(obj), indent=1))
-    os.replace(tmp, path)
 
 
 def _debond_temperature(s: dict) -> float:
@@ -225,7 +219,7 @@ def run_sweep(velocities, out, *, material="table2", adhesion="table3", division
                  diameter=float(diameter), friction=DEFAULT_FRICTION if friction is None else float(friction),
                  temperature=float(temperature))
     meta = {"velocities": vels, "model": model, "max_time_ns": max_time_ns, "refine_steps": refine_steps}
-    _write_json(out / "sweep.json", meta)
+    write_json(out / "sweep.json", meta)
     own = None
     n_workers = workers or os.cpu_count() or 1
     if executor is None and n_workers > 1:
@@ -276,7 +270,7 @@ def run_sweep(velocities, out, *, material="table2", adhesion="table3", division
     window["wall_time_s"] = time.perf_counter() - t_start
     window["workers"] = n_workers if executor is not None else 1
     _write_csv(out, rows)
-    _write_json(out / "bonding_window.json", window)
+    write_json(out / "bonding_window.json", window)
     if figures:
         plot_sweep(out, rows)
     return {"rows": rows, "window": window}
