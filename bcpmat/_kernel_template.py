@@ -707,6 +707,57 @@ def _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb,
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _mixed_newton(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, rtol, atol, max_iter, sig, sb, r, rp,
+                  Jac):
+    """One backward-Euler increment of the mixed drivers from ``(Fa, th, sa)`` over ``dt``: Newton
+    with a finite-difference Jacobian on the free components of ``F1`` (updated in place from its
+    start) until ``|sigma_c - tg_c| <= max(rtol ||sigma||, atol)``.  ``r``, ``rp`` and ``Jac`` are work
+    arrays.  On convergence ``sig`` and ``sb`` hold the stress and state at the converged ``F1``.
+    Returns (status, theta, dissipation, iterations, kernel calls); status is the kernel's when an
+    evaluation fails, ``ST_DRIVER`` when Newton does not converge in ``max_iter`` or its Jacobian is
+    singular."""
+    calls = 0
+    iters = 0
+    th1 = th
+    d = 0.0
+    for it in range(max_iter):
+        th1, d, status = _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, r)
+        calls += 1
+        if status != ST_OK:
+            return status, th1, d, iters, calls
+        iters += 1
+        nrm = 0.0
+        for i in range(3):
+            for j in range(3):
+                nrm += sig[0, i, j] * sig[0, i, j]
+        tol = max(rtol * math.sqrt(nrm), atol)
+        rmax = 0.0
+        for q in range(n_free):
+            rmax = max(rmax, abs(r[q]))
+        if rmax <= tol:
+            return ST_OK, th1, d, iters, calls
+        for q2 in range(n_free):
+            c2 = free_idx[q2]
+            i2 = c2 // 3
+            j2 = c2 % 3
+            h = 1e-7 * max(1.0, abs(F1[0, i2, j2]))
+            F1[0, i2, j2] += h
+            _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, rp)
+            calls += 1
+            F1[0, i2, j2] -= h
+            for q in range(n_free):
+                Jac[q, q2] = (rp[q] - r[q]) / h
+        for q in range(n_free):
+            rp[q] = -r[q]
+        if not _gauss_solve(Jac, rp, n_free):
+            return ST_DRIVER, th1, d, iters, calls
+        for q in range(n_free):
+            c = free_idx[q]
+            F1[0, c // 3, c % 3] += rp[q]
+    return ST_DRIVER, th1, d, iters, calls
+
+
+@nb.njit(cache=True, error_model="numpy")
 def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
                 out_F, out_sig, out_theta, out_state, out_diss, out_iter):
     """General mixed driver: each of the 9 components ``c = 3 i + j`` is F-controlled (ctrl 0:
@@ -753,8 +804,6 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
     tg = np.empty(9)
     dF_prev = np.zeros(9)
     status = ST_OK
-    th_new = th
-    d = 0.0
     for k in range(1, n):
         nsub = 1
         done = False
@@ -777,45 +826,10 @@ def drive_mixed(t, targets, ctrl, th0, st0, p, adiabatic, rtol, atol, max_iter,
                         F1[0, i, j] = tg[c]
                     else:
                         F1[0, i, j] = Fa[0, i, j] + dF_prev[c] / nsub
-                conv = False
-                for it in range(max_iter):
-                    th_new, d, status = _mixed_eval(Fa, F1, dt, tha, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, r)
-                    if status != ST_OK:
-                        ok = False
-                        break
-                    it_tot += 1
-                    nrm = 0.0
-                    for i in range(3):
-                        for j in range(3):
-                            nrm += sig[0, i, j] * sig[0, i, j]
-                    tol = max(rtol * math.sqrt(nrm), atol)
-                    rmax = 0.0
-                    for q in range(n_free):
-                        rmax = max(rmax, abs(r[q]))
-                    if rmax <= tol:
-                        conv = True
-                        break
-                    # finite-difference Jacobian d r / d F_free (the tangent is not needed elsewhere)
-                    for q2 in range(n_free):
-                        c2 = free_idx[q2]
-                        i2 = c2 // 3; j2 = c2 % 3
-                        h = 1e-7 * max(1.0, abs(F1[0, i2, j2]))
-                        F1[0, i2, j2] += h
-                        _mixed_eval(Fa, F1, dt, tha, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, rp)
-                        F1[0, i2, j2] -= h
-                        for q in range(n_free):
-                            Jac[q, q2] = (rp[q] - r[q]) / h
-                    A = np.empty((n_free, n_free))
-                    bvec = np.empty(n_free)
-                    for q in range(n_free):
-                        bvec[q] = -r[q]
-                        for q2 in range(n_free):
-                            A[q, q2] = Jac[q, q2]
-                    dx = np.linalg.solve(A, bvec)
-                    for q in range(n_free):
-                        c = free_idx[q]
-                        F1[0, c // 3, c % 3] += dx[q]
-                if not conv or not ok:
+                status, th_new, d, its, calls = _mixed_newton(Fa, F1, dt, tha, sa, p, adiabatic, tg, free_idx, n_free,
+                                                              rtol, atol, max_iter, sig, sb, r, rp, Jac)
+                it_tot += its
+                if status != ST_OK:
                     ok = False
                     break
                 dtot += d
@@ -999,8 +1013,7 @@ def _be_mixed(Yn, tg, Fguess, ctrl, free_idx, n_free, dt, p, adiabatic, rtol, at
               Fa, F1, sa, sb, sig, r, rp, Jac):
     """One backward-Euler increment of the mixed driver from the row ``Yn`` to the targets ``tg``
     (9 values: F_ij or sigma_ij [Pa] by ``ctrl``) over ``dt``; the free F components start from
-    ``Fguess`` (Newton with a finite-difference Jacobian, as ``drive_mixed``; ``Jac`` and ``rp`` are
-    work arrays).
+    ``Fguess`` (``_mixed_newton``; ``r``, ``rp`` and ``Jac`` are work arrays).
     Writes the row ``Y1``; returns (status, kernel calls)."""
     ns = sa.shape[1]
     for q in range(ns):
@@ -1011,45 +1024,10 @@ def _be_mixed(Yn, tg, Fguess, ctrl, free_idx, n_free, dt, p, adiabatic, rtol, at
         j = c % 3
         Fa[0, i, j] = Yn[Y_F + c]
         F1[0, i, j] = tg[c] if ctrl[c] == 0 else Fguess[c]
-    calls = 0
-    conv = False
-    th1 = th
-    for it in range(max_iter):
-        th1, d, status = _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, r)
-        calls += 1
-        if status != ST_OK:
-            return status, calls
-        nrm = 0.0
-        for i in range(3):
-            for j in range(3):
-                nrm += sig[0, i, j] * sig[0, i, j]
-        tol = max(rtol * math.sqrt(nrm), atol)
-        rmax = 0.0
-        for q in range(n_free):
-            rmax = max(rmax, abs(r[q]))
-        if rmax <= tol:
-            conv = True
-            break
-        for q2 in range(n_free):
-            c2 = free_idx[q2]
-            i2 = c2 // 3
-            j2 = c2 % 3
-            h = 1e-7 * max(1.0, abs(F1[0, i2, j2]))
-            F1[0, i2, j2] += h
-            _mixed_eval(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, sig, sb, rp)
-            calls += 1
-            F1[0, i2, j2] -= h
-            for q in range(n_free):
-                Jac[q, q2] = (rp[q] - r[q]) / h
-        for q in range(n_free):
-            rp[q] = -r[q]
-        if not _gauss_solve(Jac, rp, n_free):
-            return ST_DRIVER, calls
-        for q in range(n_free):
-            c = free_idx[q]
-            F1[0, c // 3, c % 3] += rp[q]
-    if not conv:
-        return ST_DRIVER, calls
+    status, th1, d, its, calls = _mixed_newton(Fa, F1, dt, th, sa, p, adiabatic, tg, free_idx, n_free, rtol, atol,
+                                               max_iter, sig, sb, r, rp, Jac)
+    if status != ST_OK:
+        return status, calls
     # the last evaluation (at the converged F) left sigma, state and theta of F1
     for i in range(3):
         for j in range(3):
