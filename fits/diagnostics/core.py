@@ -28,7 +28,7 @@ from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model
 from fits.diagnostics.noise import orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, Problem
 from fits.diagnostics.ranking import analyse
-from fits.diagnostics.verdict import decide, insufficient, load_thresholds
+from fits.diagnostics.verdict import decide, load_thresholds
 from fits.simulate import thermal_of
 
 __all__ = ["diagnose", "Diagnosis", "default_free", "Step", "check_data"]

@@ -64,7 +64,7 @@ def markdown(d: dict, figures: list[str]) -> str:
     lof = d["lack_of_fit"]
     L += ["## Baseline", "", f"free parameters: {', '.join(b['free'])}; training NMAD {_f(b['train_nmad'], '.2f')} %, "
           f"cross-validated NMAD {_f(b['cv_nmad'], '.2f')} % (groups: {', '.join(b['cv_groups'])}).", "",
-          f"Lack-of-fit test (structure consistent across conditions"
+          "Lack-of-fit test (structure consistent across conditions"
           + (", and pure error from replicates" if lof.get("pure_error") else "") +
           f", beyond the noise found): T = {_f(lof.get('T'))} on {lof.get('df')} degrees of freedom, "
           f"p = {_f(lof.get('p_value'))} (bootstrap-calibrated; empirical bootstrap {_f(lof.get('p_bootstrap'))}, "

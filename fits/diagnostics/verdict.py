@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["load_thresholds", "decide", "insufficient", "THRESHOLDS_FILE", "VERDICTS"]
+__all__ = ["load_thresholds", "decide", "THRESHOLDS_FILE", "VERDICTS"]
 
 VERDICTS = ("missing_effect", "adequate", "unexplained", "insufficient_data")
 
@@ -20,12 +20,6 @@ def load_thresholds(path=None, **override) -> dict:
     th.pop("_doc", None)
     th.update(override)
     return th
-
-
-def insufficient(reasons) -> dict:
-    """The verdict when the data cannot be judged; ``reasons`` say why, one line each."""
-    return {"verdict": "insufficient_data", "top_effect": None, "significant": [], "confirmed": [],
-            "ambiguous_with": [], "evidence": "cannot judge these data: " + "; ".join(reasons)}
 
 
 def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None = None) -> dict:
