@@ -57,3 +57,24 @@ def test_the_committed_summary_is_the_trials_summary(summary):
     on_file = json.loads((RES / "summary.json").read_text())
     for k in ("null_false_either", "detectable_top1", "novel_unexplained", "novel_wrong_name", "confusion"):
         assert on_file[k] == json.loads(json.dumps(summary[k], default=float)), k
+
+
+def test_noise_fits_at_their_limit_and_the_pressure_misses_as_the_docs_say():
+    """docs/diagnostics.md sections 12 and "Results": 46 of 170 REML fits stopped at the iteration
+    limit (22 of their 23 nulls adequate, 60 of the other 61); the three detectable additive-pressure
+    trials read `adequate` had lack-of-fit p 0.012-0.048 with a fitted correlated noise up to 4 %."""
+    import run
+
+    rows = list(run.load_rows(RES).values())
+    stopped = [r for r in rows if r["noise_found"] and r["noise_found"]["converged"] is False]
+    assert len(stopped) == 46
+    nulls = [r for r in rows if r["kind"] == "null"]
+    assert sum(r["verdict"] == "adequate" for r in nulls if r in stopped) == 22
+    assert sum(1 for r in nulls if r in stopped) == 23
+    assert sum(r["verdict"] == "adequate" for r in nulls if r not in stopped) == 60
+    miss = [r for r in rows if r["kind"] == "alt" and r["hidden"][0][0] == "pressure_additive" and r["detectable"]
+            and r["verdict"] == "adequate"]
+    assert len(miss) == 3
+    p = sorted(r["lof"]["p_value"] for r in miss)
+    assert p[0] == pytest.approx(0.012, abs=5e-4) and p[-1] == pytest.approx(0.048, abs=5e-4)
+    assert max(r["noise_found"]["correlated_percent"] for r in miss) == pytest.approx(4.15, abs=0.01)
