@@ -301,6 +301,25 @@ def _ou(rng, s, ell):
     return x
 
 
+def noise_covariance(trial: Trial, design: CurveDesign, eps: np.ndarray) -> np.ndarray:
+    """The covariance of the *relative* error ``make_testset`` puts on one curve at strains ``eps``
+    (first order in the noise): specimen scatter (one draw per curve) + white + the Ornstein-Uhlenbeck
+    error + the start ringing of Hopkinson records (its random phase makes it a zero-mean process with
+    covariance A^2/2 exp(-(x_i + x_j)/decay) cos(2 pi (x_i - x_j)/wavelength), x = strain from the
+    curve's first point).  What an oracle that knows the noise would whiten with (``run.py``)."""
+    nz = trial.noise
+    eps = np.asarray(eps, float)
+    n = eps.size
+    C = nz["scatter"] ** 2 * np.ones((n, n)) + nz["white"] ** 2 * np.eye(n)
+    if nz["ell"] > 0 and nz["corr"] > 0:
+        C += nz["corr"] ** 2 * np.exp(-np.abs(eps[:, None] - eps[None, :]) / nz["ell"])
+    if design.rate >= 1e2 and nz["ringing"] > 0:
+        x = eps - 0.005          # make_testset's first point
+        C += (0.5 * nz["ringing"] ** 2 * np.exp(-(x[:, None] + x[None, :]) / nz["ring_decay"])
+              * np.cos(2 * math.pi * (x[:, None] - x[None, :]) / nz["ring_wavelength"]))
+    return C
+
+
 def make_testset(trial: Trial, noisy: bool = True):
     """The trial's test set (``fits.testset.TestSet``): reference-simulator curves with the trial's
     noise (``noisy=False``: the noise-free truth on the same points)."""
@@ -339,9 +358,9 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     docs/diagnostics.md).  ``dev``: a development set with other seeds (20000+): 30 nulls, each
     alternative form twice, each novel effect twice, 2 two-hidden.  ``quick``: a ~10-minute subset of
     ``final`` (12 nulls, one of each alternative form and novel effect)."""
-    if which in ("final", "final_run1"):
+    if which in ("final", "final_run1", "final2"):
         specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
-        seed0 = 60000 if which == "final" else 50000
+        seed0 = {"final": 60000, "final_run1": 50000, "final2": 70000}[which]
     elif which == "dev":
         specs = ["null"] * 30 + [f"alt:{a}" for a in sorted(ALT)] * 2 + [f"novel:{n}" for n in NOVEL] * 2 + ["two"] * 2
         seed0 = 20000

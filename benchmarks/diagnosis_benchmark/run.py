@@ -70,8 +70,9 @@ def _bcpmat_predict(params, ts):
     return out
 
 
-def clean_misfit(trial, clean, free, fitted=None) -> float:
-    """Largest per-curve RMS relative misfit of the baseline model refitted to the noise-free data:
+def clean_misfit(trial, clean, free, fitted=None):
+    """(largest per-curve RMS relative misfit, the fitted parameters) of the baseline model refitted
+    to the noise-free data:
     the better of two fits, one started from the truth's base parameters and one from the parameters
     the diagnosis's baseline fit reached on the noisy data (``fitted``; nonlinear fits have local optima)."""
     from bcpmat.params import MaterialParameters
@@ -88,11 +89,59 @@ def clean_misfit(trial, clean, free, fitted=None) -> float:
             continue
         if best is None or val[0] < best[0]:
             best = val
-    return best[1] if best else float("nan")
+    return (best[1], best[2]) if best else (float("nan"), None)
+
+
+#: the oracle's detectability level: the noncentrality at which a 1-df test at alpha = 0.005 that knows
+#: the generator's noise has 90 % power, (z_0.9975 + z_0.9)^2 = (2.807 + 1.282)^2; frozen before the
+#: second final run (docs/diagnostics.md)
+ORACLE_LAMBDA = 16.7
+
+
+def oracle_noncentrality(trial, clean, free, starts) -> float:
+    """min over the baseline's free parameters of sum_c m_c^T Sigma_c^-1 m_c: m_c the relative misfit of
+    the baseline model (no hidden effect) to the noise-free curve c on its used points, Sigma_c the
+    generator's own noise covariance of that curve (``generator.noise_covariance``).  The
+    noncentrality of the likelihood-ratio test 'baseline vs truth' for an oracle that knows the noise:
+    a specimen-scale-like misfit on one curve is cheap under specimen scatter, a shape shared by
+    curves is not.  scipy ``least_squares`` on ``bcpmat.drivers`` runs (no diagnostics code), the
+    better of the given starts."""
+    import generator as g
+    from scipy.linalg import cholesky, solve_triangular
+    from scipy.optimize import least_squares
+
+    masks = [(c.point_weight > 0) if c.point_weight is not None else np.ones(c.true_strain.size, bool) for c in clean]
+    Ls = [cholesky(g.noise_covariance(trial, d, c.true_strain[m]) + 1e-14 * np.eye(int(m.sum())), lower=True)
+          for d, c, m in zip(trial.design, clean, masks)]
+    best = math.inf
+    for start in starts:
+        v0 = start.all_values()
+        logp = [n for n in free if v0[n] > 0]
+
+        def unpack(x, start=start, logp=logp):
+            return start.replace(**{n: (math.exp(xi) if n in logp else xi) for n, xi in zip(free, x)})
+
+        def res(x, unpack=unpack):
+            try:
+                preds = _bcpmat_predict(unpack(x), clean)
+            except Exception:  # noqa: BLE001 - an infeasible step: a large residual
+                return np.full(sum(int(m.sum()) for m in masks), 1e3)
+            return np.concatenate([solve_triangular(L, ((p - c.true_stress_Pa) / c.true_stress_Pa)[m], lower=True)
+                                   for p, c, m, L in zip(preds, clean, masks, Ls)])
+
+        x0 = np.array([math.log(v0[n]) if n in logp else v0[n] for n in free])
+        try:
+            sol = least_squares(res, x0, method="trf", diff_step=1e-4, max_nfev=30 * len(free), x_scale="jac")
+        except Exception as exc:  # noqa: BLE001 - one start failing leaves the other
+            print(f"seed {trial.seed}: oracle fit failed: {exc}", flush=True)
+            continue
+        best = min(best, 2.0 * float(sol.cost))
+    return best
 
 
 def _clean_fit(start, clean, free):
-    """(objective, largest per-curve RMS relative misfit) of a scipy least-squares fit from ``start``."""
+    """(objective, largest per-curve RMS relative misfit, the fitted parameters) of a scipy
+    least-squares fit from ``start``."""
     from scipy.optimize import least_squares
 
     v0 = start.all_values()
@@ -117,7 +166,7 @@ def _clean_fit(start, clean, free):
     sol = least_squares(res, x0, method="trf", diff_step=1e-4, max_nfev=60 * len(free), x_scale="jac")
     preds = _bcpmat_predict(unpack(sol.x), clean)
     rms = [float(np.sqrt(np.mean((((p - c.true_stress_Pa) / s)[m]) ** 2))) for p, c, s, m in zip(preds, clean, scales, masks)]
-    return float(sol.cost), max(rms)
+    return float(sol.cost), max(rms), unpack(sol.x)
 
 
 # ------------------------------------------------------------------------------ one trial
@@ -140,14 +189,16 @@ def run_trial(spec):
     top = d.top_effect
     nz = tr.noise
     sigma = math.sqrt(nz["white"] ** 2 + nz["corr"] ** 2 + nz["scatter"] ** 2)
-    misfit = 0.0
+    misfit, lam = 0.0, 0.0
     if tr.kind != "null" and d.baseline is not None:
         try:
-            misfit = clean_misfit(tr, clean, d.baseline.free, d.baseline.params)
+            misfit, fitted = clean_misfit(tr, clean, d.baseline.free, d.baseline.params)
+            lam = oracle_noncentrality(tr, clean, d.baseline.free, [p for p in (fitted, d.baseline.params) if p is not None])
         except Exception as exc:  # noqa: BLE001
-            misfit = float("nan")
+            misfit, lam = float("nan"), float("nan")
             print(f"seed {seed}: detectability fit failed: {exc}", flush=True)
     detectable = bool(tr.kind != "null" and misfit > th["detectable_k"] * sigma)
+    detectable_oracle = bool(tr.kind != "null" and lam >= ORACLE_LAMBDA)
     truth_ratio = None
     if top and st is not None and top in st.models:
         Pc = Problem(clean)
@@ -167,6 +218,7 @@ def run_trial(spec):
                    "tension": any(c.mode == "tension" for c in noisy), "replicate_groups": len(reps),
                    "hopkinson": sum(c.strain_rate_1_per_s >= 1e2 for c in noisy)},
         "verdict": d.verdict, "top_effect": top, "correct": bool(ok), "detectable": detectable,
+        "detectable_oracle": detectable_oracle, "oracle_noncentrality": lam,
         "clean_misfit": misfit, "noise_std": sigma, "clean_misfit_over_noise": misfit / sigma if sigma > 0 else None,
         "cv_error_ratio": st.confirmations.get(top, {}).get("cv_error_ratio") if top and st else None,
         "truth_error_ratio": truth_ratio,
@@ -225,6 +277,13 @@ def summarise(rows):
     out["novel_by_effect"] = {e: {v: sum(1 for r in nov if r["hidden"][0][0] == e and r["verdict"] == v)
                                   for v in ("adequate", "unexplained", "missing_effect", "insufficient_data")}
                               for e in sorted({r["hidden"][0][0] for r in nov})}
+    # the oracle's detectability (ORACLE_LAMBDA; trials of the second final run on): secondary figures
+    orc = [r for r in rows if "detectable_oracle" in r]
+    if orc:
+        out["oracle_detectable_top1"] = _rate([r for r in orc if r["kind"] == "alt" and r["detectable_oracle"]],
+                                              lambda r: r["correct"])
+        out["oracle_detectable_novel_unexplained"] = _rate(
+            [r for r in orc if r["kind"] == "novel" and r["detectable_oracle"]], lambda r: r["verdict"] == "unexplained")
     two = [r for r in rows if r["kind"] == "two"]
     out["two_top_in_hidden"] = _rate(two, lambda r: r["correct"])
     conf = [r["cv_error_ratio"] for r in rows if r["verdict"] == "missing_effect" and r["cv_error_ratio"] is not None]
@@ -286,6 +345,10 @@ def print_summary(s):
           + _fmt_rate(s["detectable_wrong_name"]))
     print("novel effects unexplained (goal >= 70 %): " + _fmt_rate(s["novel_unexplained"]))
     print("novel effects given a catalogue name (goal <= 20 %): " + _fmt_rate(s["novel_wrong_name"]))
+    if "oracle_detectable_top1" in s:
+        print("   detectable to a noise-knowing oracle (noncentrality >= %g): alternative forms top-1 %s; "
+              "novel effects unexplained %s" % (ORACLE_LAMBDA, _fmt_rate(s["oracle_detectable_top1"]),
+                                                _fmt_rate(s["oracle_detectable_novel_unexplained"])))
     print("   detectable novel effects only: unexplained " + _fmt_rate(s["novel_detectable_unexplained"])
           + "; given a catalogue name " + _fmt_rate(s["novel_detectable_wrong_name"]))
     print(f"   by effect: {s['novel_by_effect']}")
@@ -326,7 +389,7 @@ def main(argv=None):
     import generator as g
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--plan", choices=("final", "final_run1", "dev", "quick"), default="final")
+    ap.add_argument("--plan", choices=("final", "final2", "final_run1", "dev", "quick"), default="final")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None)
     ap.add_argument("--summary", default=None, metavar="DIR", help="only summarise DIR/trials.jsonl")

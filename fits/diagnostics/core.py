@@ -307,10 +307,16 @@ def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user
     cvb = cv_nmad(P, base, mode=cv_mode, max_nfev=int(th["cv_max_nfev"]))
     conf, models = {}, {}
     k = int(th["top_k_refit"])
-    # screen: any catalogue direction significant, or misfit -> refit the top k identifiable
-    # candidates by score (the linear screen may rank the right effect second: the refit decides)
-    misfit = lof.get("significant") or any(s.identifiable and not s.error and s.p_adjusted < th["alpha"] for s in scores)
-    top = [s for s in scores if s.identifiable and not s.error][:k] if misfit else []
+    # screen (two-stage): the refits and their likelihood-ratio tests decide, the score tests only
+    # choose what to refit.  Refit the top k identifiable candidates by score when the lack-of-fit p or
+    # some candidate's unadjusted p is below ``screen_alpha``: a baseline that absorbed an effect by
+    # moving its parameters (pressure dependence mimicked by the locking stretch) leaves a small local
+    # score and a lack of fit just above ``lof_alpha``, and only the refit from the user's parameters
+    # finds the other basin.  The confirmation levels are unchanged (``verdict.decide``).
+    ident = [s for s in scores if s.identifiable and not s.error]
+    screened = (lof.get("significant") or lof.get("p_value", 1.0) < th["screen_alpha"]
+                or any(s.p_value < th["screen_alpha"] for s in ident))
+    top = ident[:k] if screened else []
     for s in top:
         ent = _get_entry(s.effect)
         if progress:

@@ -49,7 +49,7 @@ from scipy.optimize import lsq_linear
 
 from fits.diagnostics.catalogue import CatalogueEntry, missing_data
 from fits.diagnostics.noise import NoiseStructure, orthonormal_span
-from fits.diagnostics.problem import ModelEval, Problem
+from fits.diagnostics.problem import DiagnosisError, ModelEval, Problem
 
 __all__ = ["CandidateScore", "Analysis", "analyse", "holm", "tail_pvalue", "shared_basis", "replicate_basis"]
 
@@ -239,25 +239,121 @@ class Analysis:
     df: dict
     baseline_se: dict = field(default_factory=dict)
 
-    def lr_test(self, P: Problem, M: ModelEval, effect: str) -> dict:
-        """Likelihood-ratio test of a refitted candidate ``M`` against the baseline, in the metric of the
-        fitted noise: T_LR = RSS0 - RSS1 with both residuals after one Gauss-Newton step in their own
-        Jacobians; p from the candidate's bootstrap null sample (first-order equivalent to the score)."""
+    baseline: ModelEval | None = None
+    polish_iterations: int = 0
+    _rss0_polished: float | None = None   #: the polished baseline's RSS, computed once per round
+
+    def whitened_rss(self, P: Problem, M: ModelEval) -> float:
+        """RSS of ``M`` in the metric of the fitted noise after one Gauss-Newton step in its own
+        (interior) Jacobian: ||e||^2, e = L^-1 r projected orthogonal to L^-1 J."""
         rows = P.rows
         rw = self.ns.whiten(self.Ls, M.r[rows])
         Jw = self.ns.whiten(self.Ls, ((P.w / P.scale)[:, None] * M.interior_J())[rows])
         Q = orthonormal_span(Jw)
-        e1 = rw - Q @ (Q.T @ rw)
-        rss1 = float(e1 @ e1)
-        T = max(self.white.rss0 - rss1, 0.0)
+        e = rw - Q @ (Q.T @ rw)
+        return float(e @ e)
+
+    def polished_rss(self, P: Problem, M: ModelEval) -> float:
+        """``whitened_rss`` after ``polish_iterations`` Levenberg-Marquardt iterations on the whitened
+        objective ||L^-1 r(theta)||^2 with real model runs (``whitened_polish``); never above the
+        unpolished value.  The refits minimise the calibration's objective (unwhitened, every curve by
+        its weight), the likelihood-ratio test is in the fitted noise's metric: from a refit optimum far
+        from the whitened one, a single linear step left 48 of 137 refits of the first final run with
+        a whitened RSS above the baseline's (p_refit = 1) although their held-out error fell."""
+        rss = self.whitened_rss(P, M)
+        if self.polish_iterations > 0:
+            Mp = whitened_polish(P, M, self.ns, self.Ls, self.polish_iterations)
+            if Mp is not M:
+                rss = min(rss, self.whitened_rss(P, Mp))
+        return rss
+
+    def lr_test(self, P: Problem, M: ModelEval, effect: str) -> dict:
+        """Likelihood-ratio test of a refitted candidate ``M`` against the baseline, in the metric of the
+        fitted noise: T_LR = RSS0 - RSS1, both after ``polished_rss`` (the same whitened polish of the
+        baseline and of the candidate); p from the candidate's bootstrap null sample (first-order
+        equivalent to the score)."""
+        rss0 = self.white.rss0
+        if self.baseline is not None and self.polish_iterations > 0:
+            if self._rss0_polished is None:
+                self._rss0_polished = min(rss0, self.polished_rss(P, self.baseline))
+            rss0 = self._rss0_polished
+        rss1 = self.polished_rss(P, M)
+        T = max(rss0 - rss1, 0.0)
         samp = self.null_samples.get(effect)
         if samp is None:
             p, pe = float(stats.chi2.sf(T, self.df.get(effect, 1))), float("nan")
         else:
             p, pe = tail_pvalue(T, samp, self.df.get(effect, 1))
         se = parameter_se(P, M, self.ns, self.Ls)
-        return {"T_refit": T, "p_refit": p, "p_refit_bootstrap": pe, "rss_ratio_refit": rss1 / self.white.rss0
-                if self.white.rss0 > 0 else 1.0, "se": se}
+        return {"T_refit": T, "p_refit": p, "p_refit_bootstrap": pe, "rss_ratio_refit": rss1 / rss0
+                if rss0 > 0 else 1.0, "rss0_refit": rss0, "rss1_refit": rss1, "se": se}
+
+
+def whitened_polish(P: Problem, M: ModelEval, ns: NoiseStructure, Ls, iterations: int) -> ModelEval:
+    """``M`` moved by at most ``iterations`` Levenberg-Marquardt steps on ||L^-1 r(theta)||^2 over its
+    interior free parameters (those at a bound of the fit stay there; steps are clipped to the
+    bounds), each accepted only if a real model run lowers the whitened RSS; a new Jacobian after
+    each accepted step.  Returns ``M`` itself when no step is accepted."""
+    rows = P.rows
+    a = (P.w / P.scale)[:, None]
+    b = M.fit_info.get("bounds") or {}
+    vals = M.params.all_values()
+    tol = 1e-3
+    names = []
+    for n in M.free:
+        lo, hi = b.get(n, (-np.inf, np.inf))
+        span = hi - lo
+        if not (np.isfinite(span) and (vals[n] - lo < tol * span or hi - vals[n] < tol * span)):
+            names.append(n)
+    if not names:
+        return M
+    cols = [M.free.index(n) for n in names]
+    lo = np.array([b.get(n, (-np.inf, np.inf))[0] for n in names], float)
+    hi = np.array([b.get(n, (-np.inf, np.inf))[1] for n in names], float)
+    params, pred, J = M.params, M.pred, M.J[:, cols]
+    theta = np.array([vals[n] for n in names], float)
+    rw = ns.whiten(Ls, P.relres(pred)[rows])
+    rss = float(rw @ rw)
+    mu, moved = 1e-3, False
+    for _ in range(int(iterations)):
+        Jw = ns.whiten(Ls, (a * J)[rows])
+        norms = np.linalg.norm(Jw, axis=0)
+        norms[norms == 0] = 1.0
+        A = Jw / norms
+        accepted = False
+        for _try in range(5):
+            aug = np.vstack([A, math.sqrt(mu) * np.eye(A.shape[1])])
+            rhs = np.concatenate([-rw, np.zeros(A.shape[1])])
+            d, *_ = np.linalg.lstsq(aug, rhs, rcond=None)
+            th_new = np.clip(theta + d / norms, lo, hi)
+            p_new = params.replace(**{n: float(v) for n, v in zip(names, th_new)})
+            pred_new, err = P.simulate(p_new)
+            if not err and np.all(np.isfinite(pred_new[rows])):
+                rw_new = ns.whiten(Ls, P.relres(pred_new)[rows])
+                rss_new = float(rw_new @ rw_new)
+                if rss_new < rss:
+                    accepted = True
+                    break
+            mu *= 10.0
+        if not accepted:
+            break
+        gain = (rss - rss_new) / rss if rss > 0 else 0.0
+        theta, params, pred, rw, rss, moved = th_new, p_new, pred_new, rw_new, rss_new, True
+        mu = max(mu / 10.0, 1e-6)
+        try:
+            J = P.jacobian(params, names, pred, bounds=b)
+        except DiagnosisError:
+            # no sensitivity at the new point (a one-sided step fails): keep the last Jacobian, stop here
+            break
+        if gain < 1e-4:
+            break
+    if not moved:
+        return M
+    Jfull = np.zeros_like(M.J)
+    Jfull[:, cols] = J
+    info = dict(M.fit_info)
+    info["polished"] = True
+    return ModelEval(M.name, params, list(M.free), pred, P.relres(pred), Jfull, P.set_nmad(pred), {}, info)
 
 
 def parameter_se(P: Problem, M: ModelEval, ns: NoiseStructure, Ls) -> dict:
@@ -409,4 +505,5 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
             cs.p_adjusted = float(adj)
     scores.sort(key=lambda cs: (not (cs.identifiable and not cs.error), cs.log10_p, -cs.T))
     return Analysis(scores, lof, nm.describe() | {"text": nm.text(), "reml": state["reml"]}, ns, Ls, W,
-                    {k: v for k, v in samples.items()}, df, parameter_se(P, base, ns, Ls))
+                    {k: v for k, v in samples.items()}, df, parameter_se(P, base, ns, Ls), base,
+                    int(th.get("polish_iterations", 0)))

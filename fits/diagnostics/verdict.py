@@ -26,8 +26,9 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     """The verdict.
 
     * significant = identifiable candidates with Holm-adjusted score-test p < ``alpha``;
-    * refitted (in ``core``) = the top ``top_k_refit`` identifiable candidates by score whenever some
-      candidate is significant or the lack-of-fit test is;
+    * refitted (in ``core``) = the top ``top_k_refit`` identifiable candidates by score whenever the
+      lack-of-fit p or some candidate's unadjusted score p is below ``screen_alpha`` (a screen: it
+      only chooses what to refit);
     * confirmed = refitted candidates whose nonlinear likelihood-ratio test after the refit (F on the
       whitened RSS) has p < ``alpha`` / (number refitted) (Bonferroni) and whose cross-validated error
       ratio (median over held-out groups of held-out NMAD with / without the effect) is
@@ -37,8 +38,9 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       confirmed candidate whose refitted whitened RSS is within ``ambiguity_rss_gap`` (relative) of
       the top's, or any significant candidate whose projected signature has |cos| >
       ``ambiguity_cos`` with it, "cannot be told apart with these tests";
-    * else ``unexplained`` if the misfit is significant (lack-of-fit test at ``lof_alpha`` or a
-      significant but unconfirmed candidate), else ``adequate``.
+    * else ``unexplained`` if the misfit is significant (lack-of-fit test at ``lof_alpha``, a
+      significant score, or a refit whose likelihood-ratio p is below ``alpha`` / (number refitted)
+      but whose held-out error does not confirm it), else ``adequate``.
 
     Every p-value here is calibrated by the parametric bootstrap of the fitted noise (``ranking.py``).
     """
@@ -71,7 +73,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                              f"the baseline's (median over held-out groups; weighted-mean CV NMAD "
                              f"({confirmations[top.effect]['cv_nmad']:.2f} % vs "
                              f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %))"))
-    elif lof.get("significant") or sig or confirmations:
+    elif lof.get("significant") or sig or any(c["p_refit"] < th["alpha"] / m for c in confirmations.values()):
         why = []
         if lof.get("significant"):
             why.append(f"lack-of-fit test p = {lof['p_value']:.3g}"
