@@ -344,7 +344,8 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
 
     ``true_strain`` are magnitudes for ``mode`` (as in data files; signed values are accepted too
     when they carry the mode's sign); the strain is linear in time between samples.  Output rows:
-    the record's times (and a row at strain 0 first when the record does not start there); with
+    the record's times (and a row at strain 0 first when the record does not start there, at the time
+    the record's initial rate would have needed to reach its first strain); with
     ``max_increment`` / ``min_substeps`` each interval is also cut into rows of at most
     ``max_increment`` strain and at least ``min_substeps`` rows.  Accuracy: ``rtol`` as for
     :func:`uniaxial`, independent of the record's sampling.  With ``rtol=None`` (fixed increments)
@@ -365,8 +366,17 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
         k = int(np.flatnonzero(np.sign(e) != np.sign(e[np.argmax(np.abs(e))]))[0])
         raise DriverInputError(f"strain history: strains change sign (row {k}: {e[k]!r}); give magnitudes for mode {mode!r}")
     if e[0] != 0.0:
-        # the record starts from an undeformed specimen at its first time
-        t = np.concatenate([[t[0] - max(1e-12, 1e-6 * (t[-1] - t[0]))], t])
+        # the record starts from an undeformed specimen, loaded to its first strain at the record's
+        # initial rate (its first interval's; the mean rate when it starts with a hold): a jump at
+        # ~infinite rate gave a rate-dependent model a spurious first-point stress (a viscous network
+        # 160 MPa instead of 37 MPa on a 2e3 1/s record starting at strain 0.005)
+        rate0 = 0.0
+        if e.size > 1:
+            d0 = (e[1] - e[0]) / (t[1] - t[0])
+            dm = (e[-1] - e[0]) / (t[-1] - t[0])
+            rate0 = d0 if d0 * e[0] > 0 else (dm if dm * e[0] > 0 else 0.0)
+        lead = abs(e[0] / rate0) if rate0 != 0.0 else max(1e-12, 1e-6 * (t[-1] - t[0]))
+        t = np.concatenate([[t[0] - lead], t])
         e = np.concatenate([[0.0], e])
     de = np.abs(np.diff(e))
     nsub = np.maximum(max(1, int(min_substeps)), np.ceil(de / max_increment).astype(int))

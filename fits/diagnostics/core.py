@@ -204,11 +204,16 @@ def _start_for(entry, base_params, psi_hat):
 def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
     """Refit and held-out figures of a candidate model against the baseline.
 
-    ``cv_error_ratio`` (the decision figure) is the median over the held-out groups of
-    (group's held-out NMAD with the effect) / (without): robust to one group whose held-out
-    prediction the effect cannot make (an effect seen in a single test is unconstrained when that
-    test is left out).  ``cv_nmad_ratio`` is the plain ratio of the weighted-mean CV NMADs.  The
-    likelihood-ratio test is ``Analysis.lr_test`` (fitted noise, bootstrap-calibrated)."""
+    ``cv_error_ratio`` (the decision figure, also ``cv_median_ratio``) is the median over the
+    held-out groups of (group's held-out NMAD with the effect) / (without): robust to one group
+    whose held-out prediction the effect cannot make (an effect seen in a single test is
+    unconstrained when that test is left out).  ``cv_nmad_ratio`` is the pooled ratio of the
+    weighted-mean CV NMADs, reported only: as a decision figure (the smaller of the two) it was
+    tried on the development trials and confirmed a second flow process on a null, through the one
+    Hopkinson curve whose held-out refit keeps the full fit's values of parameters nothing else
+    constrains (pooled 0.86, median 1.01).
+    A held-out curve the candidate cannot predict makes both infinite.  The likelihood-ratio test is
+    ``Analysis.lr_test`` (fitted noise, bootstrap-calibrated)."""
     ratios = []
     for label, ids in cvb["groups"].items():
         a = np.mean([cvm["per_curve"][t] for t in ids])
@@ -216,6 +221,8 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
         if np.isfinite(b) and b > 0:
             # a group the candidate cannot predict (its refit fails there) counts against it
             ratios.append(a / b if np.isfinite(a) else math.inf)
+    med = float(np.median(ratios)) if ratios else float("nan")
+    pooled = (math.inf if cvm["failed"] else cvm["cv_nmad"] / cvb["cv_nmad"]) if cvb["cv_nmad"] > 0 else float("nan")
     out = an.lr_test(P, M, effect)
     ob, om = base.fit_info.get("objective"), M.fit_info.get("objective")
     if ob is not None and om is not None and np.isfinite(ob) and np.isfinite(om) and om > ob * (1 + 1e-9):
@@ -225,8 +232,7 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
         out.update(T_refit=0.0, p_refit=1.0, p_refit_bootstrap=1.0, rss_ratio_refit=1.0,
                    note=f"the refit ended above the baseline's objective ({om:.4g} > {ob:.4g}): not better")
     out.update({"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
-                "cv_error_ratio": float(np.median(ratios)) if ratios else float("nan"),
-                "cv_nmad_ratio": cvm["cv_nmad"] / cvb["cv_nmad"] if cvb["cv_nmad"] > 0 else float("nan"),
+                "cv_error_ratio": med, "cv_median_ratio": med, "cv_nmad_ratio": pooled,
                 "group_ratios": ratios, "cv_per_curve": cvm["per_curve"], "n_params": M.n_params,
                 "values": {n: M.params.all_values()[n] for n in M.free if n not in base.free}})
     return out

@@ -201,12 +201,18 @@ class Whitened:
         return out
 
 
-def tail_pvalue(T: float, sample: np.ndarray, df: float) -> tuple[float, float]:
+def tail_pvalue(T: float, sample: np.ndarray, df: float, degenerate_mean: float = 0.0) -> tuple[float, float]:
     """(calibrated, empirical) p-value of ``T`` against a bootstrap ``sample`` of its null distribution.
 
     Calibrated: pi0 + (1 - pi0) a chi2_nu with pi0 the sample's mass at zero and (a, nu) matched to
     the mean and variance of its positive part (Satterthwaite's two-moment approximation; ``df``,
-    the nominal degrees of freedom, is used when the positive part is too small to match)."""
+    the nominal degrees of freedom, is used when the positive part is too small to match).
+
+    A *degenerate* sample (mean below ``degenerate_mean`` x ``df``: a candidate with next to no
+    linear sensitivity, whose bootstrap statistics are ~1e-8) cannot calibrate a statistic that the
+    nonlinear refit or a rounding-level difference makes positive: its matched scale would call
+    T = 0.01 (a hundredth of one point's noise variance) significant.  Then the p-value is the larger
+    of the calibrated one and the known-noise reference chi2_df(T)."""
     sample = np.asarray(sample, float)
     B = sample.size
     p_emp = (1.0 + float(np.sum(sample >= T - 1e-12 * max(abs(T), 1.0)))) / (B + 1.0)
@@ -220,7 +226,10 @@ def tail_pvalue(T: float, sample: np.ndarray, df: float) -> tuple[float, float]:
         a = m / nu
     else:
         nu, a = float(df), (float(pos.mean()) / df if pos.size else 1.0)
-    return float((1.0 - pi0) * stats.chi2.sf(T / a, nu)), p_emp
+    p = float((1.0 - pi0) * stats.chi2.sf(T / a, nu))
+    if float(sample.mean()) < degenerate_mean * df:
+        p = max(p, float(stats.chi2.sf(T, df)))
+    return p, p_emp
 
 
 # ------------------------------------------------------------------------------ the analysis
@@ -241,6 +250,7 @@ class Analysis:
 
     baseline: ModelEval | None = None
     polish_iterations: int = 0
+    degenerate_mean: float = 0.0
     _rss0_polished: float | None = None   #: the polished baseline's RSS, computed once per round
 
     def whitened_rss(self, P: Problem, M: ModelEval) -> float:
@@ -283,7 +293,7 @@ class Analysis:
         if samp is None:
             p, pe = float(stats.chi2.sf(T, self.df.get(effect, 1))), float("nan")
         else:
-            p, pe = tail_pvalue(T, samp, self.df.get(effect, 1))
+            p, pe = tail_pvalue(T, samp, self.df.get(effect, 1), self.degenerate_mean)
         se = parameter_se(P, M, self.ns, self.Ls)
         return {"T_refit": T, "p_refit": p, "p_refit_bootstrap": pe, "rss_ratio_refit": rss1 / rss0
                 if rss0 > 0 else 1.0, "rss0_refit": rss0, "rss1_refit": rss1, "se": se}
@@ -452,11 +462,12 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     samples = bootstrap_statistics(ns, state, Ls, J, B, G, cands, int(th["bootstrap_replicates"]),
                                    int(th["bootstrap_seed"]) + seed, int(th["bootstrap_fisher_steps"]))
     # lack of fit
-    p_lof, pe_lof = tail_pvalue(obs["lof"], samples["lof"], df["lof"])
+    dgm = float(th["bootstrap_degenerate_mean"])
+    p_lof, pe_lof = tail_pvalue(obs["lof"], samples["lof"], df["lof"], dgm)
     parts = {}
     for key in ("lof_shared", "lof_pure"):
         if df[key]:
-            parts[key] = dict(zip(("p_value", "p_bootstrap"), tail_pvalue(obs[key], samples[key], df[key])))
+            parts[key] = dict(zip(("p_value", "p_bootstrap"), tail_pvalue(obs[key], samples[key], df[key], dgm)))
             parts[key]["T"], parts[key]["df"] = obs[key], df[key]
     fit = W.QA @ (W.QA.T @ W.e0)
     share = np.array([float(np.sum(fit[b["idx"]] ** 2)) for b in ns.blocks])
@@ -479,7 +490,7 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
         ent = next(e for e in entries if e.name == cs.effect)
         T, u, Ap = W.candidate(j)
         cs.T, cs.F = T, T / cs.k
-        cs.p_value, cs.p_bootstrap = tail_pvalue(T, samples[cs.effect], cs.k)
+        cs.p_value, cs.p_bootstrap = tail_pvalue(T, samples[cs.effect], cs.k, dgm)
         one = cs.k == 1 and ent.parameters[0].one_sided
         cs.p_chi2 = float((0.5 if one else 1.0) * stats.chi2.sf(T, cs.k)) if T > 0 else 1.0
         cs.log10_p = math.log10(max(cs.p_value, 1e-300))
@@ -506,4 +517,4 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     scores.sort(key=lambda cs: (not (cs.identifiable and not cs.error), cs.log10_p, -cs.T))
     return Analysis(scores, lof, nm.describe() | {"text": nm.text(), "reml": state["reml"]}, ns, Ls, W,
                     {k: v for k, v in samples.items()}, df, parameter_se(P, base, ns, Ls), base,
-                    int(th.get("polish_iterations", 0)))
+                    int(th["polish_iterations"]), dgm)

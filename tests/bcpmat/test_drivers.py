@@ -66,3 +66,26 @@ def test_tension_and_compression_symmetric_without_pressure_effects(mat):
     assert c["true_stress_MPa_mag"].iloc[5] == pytest.approx(t["true_stress_MPa_mag"].iloc[5], rel=3e-3)
     assert c["true_stress_MPa_mag"].iloc[-1] != pytest.approx(t["true_stress_MPa_mag"].iloc[-1], rel=1e-2)
     assert t["true_stress_MPa"].iloc[-1] > 0 > c["true_stress_MPa"].iloc[-1]
+
+
+def test_strain_history_starting_above_zero_strain_is_loaded_at_its_initial_rate(mat):
+    """A record whose first sample is at strain 0.005 (time offset arbitrary, 3 s here): the specimen
+    is loaded from 0 at the record's initial rate, so a constant-rate record gives the constant-rate
+    curve at every sample, the first included.  Before, the first 0.005 was applied in 1e-6 of the
+    record's duration: a viscous network (stress ~ rate) read 138 MPa instead of 37 MPa at the first
+    sample (0.93 of the peak off)."""
+    from fits.diagnostics.catalogue import get_entry
+
+    visc = type(mat)(get_entry("viscous_network").apply(mat.params, eta_V=3.5e3, n_V=1.5))
+    rate = 2e3
+    eps = np.linspace(0.005, 0.2, 40)
+    t = 3.0 + eps / rate
+    for m in (mat, visc):
+        rec = drivers.strain_history(m, t, eps, "compression", thermal="adiabatic")
+        ref = drivers.uniaxial_stress(m, rate, 0.2, "compression", thermal="adiabatic")
+        s_ref = np.interp(eps, ref["true_strain_mag"], ref["true_stress_MPa_mag"])
+        s_rec = rec["true_stress_MPa_mag"].to_numpy()[1:]   # the row at strain 0 first
+        assert rec["true_strain_mag"].iloc[0] == 0.0
+        assert rec["time_s"].iloc[0] == pytest.approx(3.0, abs=1e-12)
+        # measured 5.6e-11 (Table 2) and 1.4e-6 (with the viscous network) of the peak
+        assert np.max(np.abs(s_rec - s_ref)) < 1e-5 * np.max(s_ref)
