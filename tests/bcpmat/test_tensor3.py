@@ -81,4 +81,7 @@ def test_sym_eigvals3_against_lapack(A, vec):
         return np.sqrt(2.0 / 3.0 * np.sum(l * l))
     if np.all(ref > 0):
         e_ref = vm(ref)
-        assert abs(vm(w) - e_ref) <= 1e-12 * e_ref + 1e-15
+        # absolute floor: the eigenvalue contract above (1e-14 of the scale) carried into the log;
+        # for a near-isotropic tensor e_ref is itself round-off (A98: 2.5e-15 from LAPACK, 1.5e-15
+        # here, a difference that depends on the BLAS build and failed a 1e-15 floor on one machine)
+        assert abs(vm(w) - e_ref) <= 1e-12 * e_ref + 1e-14 * scale / ref.min()
