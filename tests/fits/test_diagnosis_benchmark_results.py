@@ -1,7 +1,7 @@
-"""The final diagnosis-benchmark run that docs/diagnostics.md ("Results of the final run") quotes:
-its committed raw trials, summarised by the runner's own summary code, give exactly the figures in
-the docs, every trial ran at one commit, and the plan is complete.  A rerun that changes a figure
-fails here until the docs are updated with it."""
+"""The two final diagnosis-benchmark runs that docs/diagnostics.md ("Results of the final run",
+"Results of the second final run") quotes: their committed raw trials, summarised by the runner's
+own summary code, give exactly the figures in the docs, every trial of a run ran at one commit, and
+each plan is complete.  A rerun that changes a figure fails here until the docs are updated with it."""
 from __future__ import annotations
 
 import json
@@ -78,3 +78,55 @@ def test_noise_fits_at_their_limit_and_the_pressure_misses_as_the_docs_say():
     p = sorted(r["lof"]["p_value"] for r in miss)
     assert p[0] == pytest.approx(0.012, abs=5e-4) and p[-1] == pytest.approx(0.048, abs=5e-4)
     assert max(r["noise_found"]["correlated_percent"] for r in miss) == pytest.approx(4.15, abs=0.01)
+
+
+RES2 = RES / "final2"
+
+
+@pytest.fixture(scope="module")
+def rows2():
+    env = dict(os.environ)
+    try:
+        import generator
+        import run
+    finally:
+        os.environ.clear()
+        os.environ.update(env)
+    rows = run.load_rows(RES2)
+    plan = generator.trial_plan("final2")
+    assert sorted(rows) == sorted(p[0] for p in plan)                       # 170 trials, none missing
+    assert {r["commit"][:7] for r in rows.values()} == {"2ffb48a"}
+    return [rows[p[0]] for p in plan]
+
+
+def test_the_second_final_runs_figures_the_docs_quote(rows2):
+    import run
+
+    s = run.summarise(rows2)
+    assert _kn(s["null_false_missing_effect"]) == (0, 84)
+    assert _kn(s["null_false_either"]) == (5, 84) and s["null_false_either"]["ci95"][1] == pytest.approx(0.133, abs=5e-4)
+    assert _kn(s["null_insufficient_data"]) == (2, 84)
+    assert _kn(s["detectable_top1"]) == (13, 23) and _kn(s["detectable_wrong_name"]) == (3, 23)
+    assert _kn(s["all_alt_top1"]) == (16, 54)
+    assert _kn(s["oracle_detectable_top1"]) == (16, 37)
+    assert _kn(s["novel_unexplained"]) == (6, 24) and _kn(s["novel_wrong_name"]) == (3, 24)
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (6, 17)
+    assert _kn(s["two_top_in_hidden"]) == (6, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.521, abs=5e-4) and s["n_confirmed"] == 31
+    on_file = json.loads((RES2 / "summary.json").read_text())
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "oracle_detectable_top1", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
+
+
+def test_the_second_final_runs_false_nulls_as_the_docs_say(rows2):
+    """docs/diagnostics.md: four of the five false nulls from the lack-of-fit test (three with
+    replicates), one (70164) from a significant score whose refit is not significant; none through
+    the screen alone."""
+    false = [r for r in rows2 if r["kind"] == "null" and r["verdict"] == "unexplained"]
+    by_lof = [r for r in false if r["lof"]["p_value"] < 0.005]
+    assert len(false) == 5 and len(by_lof) == 4
+    assert sum(r["design"]["replicate_groups"] > 0 for r in by_lof) == 3
+    (other,) = [r for r in false if r not in by_lof]
+    assert other["seed"] == 70164
+    top = other["ranking"][0]
+    assert top["p_adjusted"] < 0.005 and top["p_refit"] > 0.3
