@@ -369,7 +369,7 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
         # the record starts from an undeformed specimen, loaded to its first strain at the record's
         # initial rate (its first interval's; the mean rate when it starts with a hold): a jump at
         # ~infinite rate gave a rate-dependent model a spurious first-point stress (a viscous network
-        # 160 MPa instead of 37 MPa on a 2e3 1/s record starting at strain 0.005)
+        # 138 MPa instead of 37 MPa on a constant 2e3 1/s record starting at strain 0.005)
         rate0 = 0.0
         if e.size > 1:
             d0 = (e[1] - e[0]) / (t[1] - t[0])

@@ -98,6 +98,22 @@ def clean_misfit(trial, clean, free, fitted=None):
 ORACLE_LAMBDA = 16.7
 
 
+def _used(clean):
+    """Per curve, the mask of its used points (positive point weight)."""
+    return [(c.point_weight > 0) if c.point_weight is not None else np.ones(c.true_strain.size, bool) for c in clean]
+
+
+def _log_map(start, free):
+    """(x0, unpack) of a fit over ``free`` from ``start``: positive parameters in log."""
+    v0 = start.all_values()
+    logp = [n for n in free if v0[n] > 0]
+
+    def unpack(x):
+        return start.replace(**{n: (math.exp(xi) if n in logp else xi) for n, xi in zip(free, x)})
+
+    return np.array([math.log(v0[n]) if n in logp else v0[n] for n in free]), unpack
+
+
 def oracle_noncentrality(trial, clean, free, starts) -> float:
     """min over the baseline's free parameters of sum_c m_c^T Sigma_c^-1 m_c: m_c the relative misfit of
     the baseline model (no hidden effect) to the noise-free curve c on its used points, Sigma_c the
@@ -110,16 +126,12 @@ def oracle_noncentrality(trial, clean, free, starts) -> float:
     from scipy.linalg import cholesky, solve_triangular
     from scipy.optimize import least_squares
 
-    masks = [(c.point_weight > 0) if c.point_weight is not None else np.ones(c.true_strain.size, bool) for c in clean]
+    masks = _used(clean)
     Ls = [cholesky(g.noise_covariance(trial, d, c.true_strain[m]) + 1e-14 * np.eye(int(m.sum())), lower=True)
           for d, c, m in zip(trial.design, clean, masks)]
     best = math.inf
     for start in starts:
-        v0 = start.all_values()
-        logp = [n for n in free if v0[n] > 0]
-
-        def unpack(x, start=start, logp=logp):
-            return start.replace(**{n: (math.exp(xi) if n in logp else xi) for n, xi in zip(free, x)})
+        x0, unpack = _log_map(start, free)
 
         def res(x, unpack=unpack):
             try:
@@ -129,7 +141,6 @@ def oracle_noncentrality(trial, clean, free, starts) -> float:
             return np.concatenate([solve_triangular(L, ((p - c.true_stress_Pa) / c.true_stress_Pa)[m], lower=True)
                                    for p, c, m, L in zip(preds, clean, masks, Ls)])
 
-        x0 = np.array([math.log(v0[n]) if n in logp else v0[n] for n in free])
         try:
             sol = least_squares(res, x0, method="trf", diff_step=1e-4, max_nfev=30 * len(free), x_scale="jac")
         except Exception as exc:  # noqa: BLE001 - one start failing leaves the other
@@ -144,14 +155,8 @@ def _clean_fit(start, clean, free):
     least-squares fit from ``start``."""
     from scipy.optimize import least_squares
 
-    v0 = start.all_values()
-    logp = [n for n in free if v0[n] > 0]
-
-    def unpack(x):
-        vals = {n: (math.exp(xi) if n in logp else xi) for n, xi in zip(free, x)}
-        return start.replace(**vals)
-
-    masks = [(c.point_weight > 0) if c.point_weight is not None else np.ones(c.true_strain.size, bool) for c in clean]
+    x0, unpack = _log_map(start, free)
+    masks = _used(clean)
     scales = [float(np.mean(np.abs(c.true_stress_Pa[m]))) for c, m in zip(clean, masks)]
 
     def res(x):
@@ -162,7 +167,6 @@ def _clean_fit(start, clean, free):
         return np.concatenate([((p - c.true_stress_Pa) / s)[m] / math.sqrt(m.sum())
                                for p, c, s, m in zip(preds, clean, scales, masks)])
 
-    x0 = np.array([math.log(v0[n]) if n in logp else v0[n] for n in free])
     sol = least_squares(res, x0, method="trf", diff_step=1e-4, max_nfev=60 * len(free), x_scale="jac")
     preds = _bcpmat_predict(unpack(sol.x), clean)
     rms = [float(np.sqrt(np.mean((((p - c.true_stress_Pa) / s)[m]) ** 2))) for p, c, s, m in zip(preds, clean, scales, masks)]

@@ -180,15 +180,20 @@ class ModelEval:
     def n_params(self) -> int:
         return len(self.free)
 
-    def interior_J(self, tol: float = 1e-3) -> np.ndarray:
-        """J without the columns of parameters at a bound of their fit (a parameter pushed to its bound
-        is held there: an unconstrained Gauss-Newton step past the bound would fake a better fit)."""
+    def interior(self, tol: float = 1e-3) -> np.ndarray:
+        """Mask over ``free``: True for a parameter not at a bound of its fit (within ``tol`` of the
+        bound's span)."""
         b = self.fit_info.get("bounds") or {}
         vals = self.params.all_values()
         keep = []
-        for j, n in enumerate(self.free):
+        for n in self.free:
             lo, hi = b.get(n, (-np.inf, np.inf))
             span = hi - lo
             at = np.isfinite(span) and (vals[n] - lo < tol * span or hi - vals[n] < tol * span)
             keep.append(not at)
-        return self.J[:, np.array(keep, dtype=bool)] if self.J.size else self.J
+        return np.array(keep, dtype=bool)
+
+    def interior_J(self, tol: float = 1e-3) -> np.ndarray:
+        """J without the columns of parameters at a bound of their fit (a parameter pushed to its bound
+        is held there: an unconstrained Gauss-Newton step past the bound would fake a better fit)."""
+        return self.J[:, self.interior(tol)] if self.J.size else self.J

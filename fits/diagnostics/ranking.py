@@ -308,21 +308,15 @@ def whitened_polish(P: Problem, M: ModelEval, ns: NoiseStructure, Ls, iterations
     a = (P.w / P.scale)[:, None]
     b = M.fit_info.get("bounds") or {}
     vals = M.params.all_values()
-    tol = 1e-3
-    names = []
-    for n in M.free:
-        lo, hi = b.get(n, (-np.inf, np.inf))
-        span = hi - lo
-        if not (np.isfinite(span) and (vals[n] - lo < tol * span or hi - vals[n] < tol * span)):
-            names.append(n)
-    if not names:
+    cols = [j for j, keep in enumerate(M.interior()) if keep]
+    if not cols:
         return M
-    cols = [M.free.index(n) for n in names]
+    names = [M.free[j] for j in cols]
     lo = np.array([b.get(n, (-np.inf, np.inf))[0] for n in names], float)
     hi = np.array([b.get(n, (-np.inf, np.inf))[1] for n in names], float)
     params, pred, J = M.params, M.pred, M.J[:, cols]
     theta = np.array([vals[n] for n in names], float)
-    rw = ns.whiten(Ls, P.relres(pred)[rows])
+    rw = ns.whiten(Ls, M.r[rows])
     rss = float(rw @ rw)
     mu, moved = 1e-3, False
     for _ in range(int(iterations)):

@@ -46,8 +46,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     """
     sig = [s for s in scores if s.identifiable and not s.error and s.p_adjusted < th["alpha"]]
     m = max(len(confirmations), 1)
-    conf = [s for s in scores if s.effect in confirmations
-            and confirmations[s.effect]["p_refit"] < th["alpha"] / m
+    refit_sig = {e for e, c in confirmations.items() if c["p_refit"] < th["alpha"] / m}
+    conf = [s for s in scores if s.effect in refit_sig
             and confirmations[s.effect]["cv_error_ratio"] <= th["cv_confirm_ratio"]]
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
            "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": ""}
@@ -74,7 +74,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                              f"pooled {confirmations[top.effect]['cv_nmad_ratio']:.2f} x: weighted-mean CV NMAD "
                              f"{confirmations[top.effect]['cv_nmad']:.2f} % vs "
                              f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %)"))
-    elif lof.get("significant") or sig or any(c["p_refit"] < th["alpha"] / m for c in confirmations.values()):
+    elif lof.get("significant") or sig or refit_sig:
         why = []
         if lof.get("significant"):
             why.append(f"lack-of-fit test p = {lof['p_value']:.3g}"

@@ -16,16 +16,22 @@ RES = ROOT / "benchmarks" / "results" / "diagnostics_v2"
 sys.path.insert(0, str(ROOT / "benchmarks" / "diagnosis_benchmark"))
 
 
-@pytest.fixture(scope="module")
-def summary():
+def _runner():
+    """The benchmark's generator and runner modules; the runner pins BLAS/numba threads to 1 at
+    import (for its own processes): not for this one, so the environment is restored."""
     env = dict(os.environ)
-    try:   # the runner pins BLAS/numba threads to 1 at import (for its own processes): not for this one
+    try:
         import generator
         import run
     finally:
         os.environ.clear()
         os.environ.update(env)
+    return generator, run
 
+
+@pytest.fixture(scope="module")
+def summary():
+    generator, run = _runner()
     rows = run.load_rows(RES)
     plan = generator.trial_plan("final")
     assert sorted(rows) == sorted(p[0] for p in plan)                       # 170 trials, none missing
@@ -85,13 +91,7 @@ RES2 = RES / "final2"
 
 @pytest.fixture(scope="module")
 def rows2():
-    env = dict(os.environ)
-    try:
-        import generator
-        import run
-    finally:
-        os.environ.clear()
-        os.environ.update(env)
+    generator, run = _runner()
     rows = run.load_rows(RES2)
     plan = generator.trial_plan("final2")
     assert sorted(rows) == sorted(p[0] for p in plan)                       # 170 trials, none missing
