@@ -363,8 +363,12 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
     if np.all(e >= 0.0):
         e = sign * e
     elif not np.all(sign * e >= 0.0):
-        k = int(np.flatnonzero(np.sign(e) != np.sign(e[np.argmax(np.abs(e))]))[0])
-        raise DriverInputError(f"strain history: strains change sign (row {k}: {e[k]!r}); give magnitudes for mode {mode!r}")
+        # the first row of the other sign than the largest strain (a zero strain has neither); when
+        # every strain has the largest one's sign, that sign is the mode's opposite: its first row
+        bad = np.flatnonzero(np.sign(e) == -np.sign(e[np.argmax(np.abs(e))]))
+        what = "strains change sign" if bad.size else "strains carry the other sign than the mode's"
+        k = int(bad[0]) if bad.size else int(np.flatnonzero(sign * e < 0.0)[0])
+        raise DriverInputError(f"strain history: {what} (row {k}: {float(e[k])!r}); give magnitudes for mode {mode!r}")
     if e[0] != 0.0:
         # the record starts from an undeformed specimen, loaded to its first strain at the record's
         # initial rate (its first interval's; the mean rate when it starts with a hold): a jump at

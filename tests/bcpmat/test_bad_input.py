@@ -67,6 +67,11 @@ def test_bad_paths(mat):
         drivers.strain_history(mat, [0.0, 1.0, 1.0], [0.0, 0.01, 0.02])
     with pytest.raises(ValueError, match="mode must be one of"):
         drivers.uniaxial_stress(mat, 1.0, 0.5, mode="bending")
+    # the row named is the first of the other sign (a zero strain at the start has neither)
+    with pytest.raises(ValueError, match=r"strains change sign \(row 2: -0.01\)"):
+        drivers.strain_history(mat, [0.0, 1e-5, 2e-5], [0.0, 0.01, -0.01], "compression")
+    with pytest.raises(ValueError, match=r"strains carry the other sign than the mode's \(row 0: -0.01\)"):
+        drivers.strain_history(mat, [0.0, 1e-5], [-0.01, -0.02], "tension")
     with pytest.raises(ValueError, match="sigma_12 and sigma_21 cannot both"):
         drivers.mixed(mat, [0, 1], {"12": ("stress", 0.0), "21": ("stress", 0.0)})
 
