@@ -210,8 +210,8 @@ def tail_pvalue(T: float, sample: np.ndarray, df: float, degenerate_mean: float 
 
     A *degenerate* sample (mean below ``degenerate_mean`` x ``df``: a candidate with next to no
     linear sensitivity, whose bootstrap statistics are ~1e-8) cannot calibrate a statistic that the
-    nonlinear refit or a rounding-level difference makes positive: its matched scale would call
-    T = 0.01 (a hundredth of one point's noise variance) significant.  Then the p-value is the larger
+    nonlinear refit or a rounding-level difference makes positive: its matched scale calls a
+    statistic far below one point's noise variance significant.  Then the p-value is the larger
     of the calibrated one and the known-noise reference chi2_df(T)."""
     sample = np.asarray(sample, float)
     B = sample.size

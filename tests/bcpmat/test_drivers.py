@@ -89,3 +89,8 @@ def test_strain_history_starting_above_zero_strain_is_loaded_at_its_initial_rate
         assert rec["time_s"].iloc[0] == pytest.approx(3.0, abs=1e-12)
         # measured 5.6e-11 (Table 2) and 1.4e-6 (with the viscous network) of the peak
         assert np.max(np.abs(s_rec - s_ref)) < 1e-5 * np.max(s_ref)
+    # the old start, written out by hand (zero row 1e-6 of the duration before the first sample)
+    t_old = np.concatenate([[t[0] - 1e-6 * (t[-1] - t[0])], t])
+    jump = drivers.strain_history(visc, t_old, np.concatenate([[0.0], eps]), "compression", thermal="adiabatic")
+    assert jump["true_stress_MPa_mag"].iloc[1] == pytest.approx(138.0, rel=0.01)
+    assert s_ref[0] == pytest.approx(37.1, rel=0.01)

@@ -130,3 +130,81 @@ def test_the_second_final_runs_false_nulls_as_the_docs_say(rows2):
     assert other["seed"] == 70164
     top = other["ranking"][0]
     assert top["p_adjusted"] < 0.005 and top["p_refit"] > 0.3
+
+
+def test_the_second_final_runs_tables_and_details_as_the_docs_say(rows2):
+    """docs/diagnostics.md "Results of the second final run": the per-noise-type and per-form tables,
+    the run's timing, and the details quoted about its false nulls and insufficient baselines."""
+    from collections import Counter
+
+    from scipy.stats import fisher_exact
+
+    _, run = _runner()
+    s = run.summarise(rows2)
+    per = {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"]), _kn(d["novel_unexplained"]))
+           for nt, d in s["per_noise_type"].items()}
+    assert per == {"white": ((0, 23), (3, 6), (0, 4)), "correlated": ((2, 18), (4, 8), (0, 3)),
+                   "scatter": ((2, 28), (3, 4), (5, 7)), "mixed": ((1, 15), (3, 5), (1, 10))}
+    assert _kn(s["per_design"]["with_replicates"]["null_false_either"]) == (3, 26)
+    assert _kn(s["per_design"]["without_replicates"]["null_false_either"]) == (2, 58)
+    form = {}
+    for r in rows2:
+        if r["kind"] in ("alt", "novel"):
+            f = form.setdefault(r["hidden"][0][0], Counter())
+            f["n"] += 1
+            f["det"] += r["detectable"]
+            f["det_ok"] += r["detectable"] and r["correct"]
+            f["orc"] += r["detectable_oracle"]
+            f["orc_ok"] += r["detectable_oracle"] and r["correct"]
+    got = {k: (v["n"], v["det"], v["det_ok"], v["orc"], v["orc_ok"]) for k, v in form.items()}
+    assert got == {"yield_rational": (6, 5, 5, 6, 6), "network_exp_temperature": (6, 3, 3, 6, 4),
+                   "arrhenius_flow": (6, 4, 4, 6, 4), "eyring_beta": (6, 4, 1, 4, 1),
+                   "maxwell_network": (6, 2, 0, 5, 0), "pressure_additive": (6, 5, 0, 5, 0),
+                   "beta_rising": (6, 0, 0, 2, 1), "conduction_loss": (6, 0, 0, 0, 0),
+                   "rate_power_modulus": (6, 0, 0, 3, 0), "back_stress": (8, 1, 0, 8, 1),
+                   "mullins_damage": (8, 1, 1, 8, 5), "rate_locking": (8, 0, 0, 1, 0)}
+    on_file = json.loads((RES2 / "summary.json").read_text())
+    assert on_file["wall_time_s"] == pytest.approx(2883, abs=1)
+    assert s["trial_time_s"]["median"] == pytest.approx(22, abs=0.5)
+    assert s["trial_time_s"]["median_diagnose"] == pytest.approx(13, abs=0.5)
+    by = {r["seed"]: r for r in rows2}
+    assert by[70005]["noise_found"]["correlation_length_strain"] == pytest.approx(0.033, abs=5e-4)
+    assert by[70005]["noise"]["ell"] == pytest.approx(0.163, abs=5e-4)
+    top = by[70164]["ranking"][0]
+    assert top["p_adjusted"] == pytest.approx(3.4e-6, rel=0.02) and top["p_refit"] == pytest.approx(0.37, abs=0.005)
+    assert "by 19 %" in by[70014]["insufficient"][0] and "by 11 %" in by[70035]["insufficient"][0]
+    assert fisher_exact([[2, 82], [5, 79]]).pvalue == pytest.approx(0.44, abs=0.005)
+
+
+def test_the_first_runs_refit_figures_the_history_quotes():
+    """docs/diagnostics.md sections 9 and History: in the first final run 48 of 137 refits had
+    p_refit = 1; seed 60000's partial_adiabatic read score p 2.2e-4 (chi2 0.27, noncentrality 1.1e-5)
+    and a refit p below 1e-300."""
+    _, run = _runner()
+    rows = list(run.load_rows(RES).values())
+    refits = [x for r in rows for x in r["ranking"] if x["p_refit"] is not None]
+    assert len(refits) == 137 and sum(x["p_refit"] >= 0.999 for x in refits) == 48
+    (pa,) = [x for r in rows if r["seed"] == 60000 for x in r["ranking"] if x["effect"] == "partial_adiabatic"]
+    assert pa["p_value"] == pytest.approx(2.2e-4, rel=0.02) and pa["p_chi2"] == pytest.approx(0.27, abs=0.005)
+    assert pa["noncentrality"] == pytest.approx(1.1e-5, rel=0.05) and pa["p_refit"] < 1e-300
+
+
+def test_the_development_runs_before_the_second_final_run_as_the_docs_say():
+    """docs/diagnostics.md History: on 28 trials of the first final run (with the pooled held-out
+    ratio, later rejected) 9 right instead of 7 (60026, 60049 new; none lost), 60133 named
+    second_flow_process through the pooled ratio (0.86, median 1.01), 60030 not rescued (0.906);
+    on the development plan, 1 of 30 nulls false."""
+    _, run = _runner()
+    dev = RES / "dev_before_final2"
+    new = run.load_rows(dev / "first_final_seeds")
+    old = run.load_rows(RES)
+    assert len(new) == 28
+    assert sum(old[k]["correct"] for k in new) == 7 and sum(r["correct"] for r in new.values()) == 9
+    assert {k for k in new if new[k]["correct"] and not old[k]["correct"]} == {60026, 60049}
+    assert not [k for k in new if old[k]["correct"] and not new[k]["correct"]]
+    assert new[60133]["top_effect"] == "second_flow_process"
+    assert "median over held-out groups 1.01 x; pooled 0.86 x" in new[60133]["evidence"]
+    assert new[60030]["ranking"][0]["cv_error_ratio"] == pytest.approx(0.906, abs=5e-4)
+    assert not new[60030]["correct"] and not new[60128]["correct"]
+    s = run.summarise(list(run.load_rows(dev / "dev_plan").values()))
+    assert s["n_trials"] == 56 and _kn(s["null_false_either"]) == (1, 30)
