@@ -357,8 +357,13 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     50000+ (the first final run, interrupted when the PMMA tutorial exposed a refit bug, see
     docs/diagnostics.md).  ``dev``: a development set with other seeds (20000+): 30 nulls, each
     alternative form twice, each novel effect twice, 2 two-hidden.  ``quick``: a ~10-minute subset of
-    ``final`` (12 nulls, one of each alternative form and novel effect)."""
-    if which in ("final", "final_run1", "final2"):
+    ``final`` (12 nulls, one of each alternative form and novel effect).  ``final3``: the third final
+    run, seeds 80000+, with 120 nulls instead of 84 (the rest as ``final``: 206 trials), frozen before
+    it was run: with 84 nulls even 3 false answers (3.6 %) leave the upper 95 % bound above 10 %."""
+    if which == "final3":
+        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
+        seed0 = 80000
+    elif which in ("final", "final_run1", "final2"):
         specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final": 60000, "final_run1": 50000, "final2": 70000}[which]
     elif which == "dev":

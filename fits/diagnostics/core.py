@@ -112,6 +112,7 @@ class Step:
     suggestions: list = field(default_factory=list)
     noise: dict = field(default_factory=dict)
     findings: list = field(default_factory=list)
+    gls: object = None   #: the model at the whitened (generalised least squares) optimum the tests are at
 
 
 @dataclass
@@ -156,6 +157,10 @@ class Diagnosis:
             base = {"free": self.baseline.free, "train_nmad": self.baseline.train_nmad,
                     "cv_nmad": st0.cv["cv_nmad"] if st0 else None, "cv_groups": st0.cv["groups"] if st0 else {},
                     "warnings": self.baseline.fit_info.get("warnings", [])}
+            gls = st0.gls if st0 else None
+            if gls is not None:
+                base["gls"] = {"values": {n: gls.params.all_values()[n] for n in gls.free},
+                               "start": gls.fit_info.get("gls_start", "calibration fit")}
         v = st0.verdict if st0 else {}
         return {
             "format": "bcp-diagnosis/2",
@@ -229,8 +234,9 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
         # a nested model that fits worse than the baseline did not converge to its optimum (its
         # Gauss-Newton step would otherwise be credited to the effect: the PMMA tutorial's viscous
         # network read p = 1.7e-8 with a training NMAD of 2.89 % against the baseline's 2.46 %)
-        out.update(T_refit=0.0, p_refit=1.0, p_refit_bootstrap=1.0, rss_ratio_refit=1.0,
+        out.update(T_refit=0.0, p_refit=1.0, p_refit_bootstrap=1.0, rss_ratio_refit=1.0, refit_valid=False,
                    note=f"the refit ended above the baseline's objective ({om:.4g} > {ob:.4g}): not better")
+    out.setdefault("refit_valid", True)
     out.update({"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
                 "cv_error_ratio": med, "cv_median_ratio": med, "cv_nmad_ratio": pooled,
                 "group_ratios": ratios, "cv_per_curve": cvm["per_curve"], "n_params": M.n_params,
@@ -252,13 +258,19 @@ def _findings(user: MaterialParameters, base, an, conf, verdict, th) -> list[str
     """Findings in words: baseline parameters the refit moved far from the user's values, and what a
     confirmed effect needs."""
     out = []
-    uv, bv = user.all_values(), base.params.all_values()
+    gls = an.baseline if an.baseline is not None else base
+    uv, bv, cv = user.all_values(), gls.params.all_values(), base.params.all_values()
     for n in base.free:
         se = an.baseline_se.get(n)
         d = bv[n] - uv[n]
-        if se and np.isfinite(se) and abs(d) > th["finding_z"] * se and abs(d) > th["finding_rel"] * max(abs(uv[n]), abs(bv[n])):
+        far = lambda x, y: (se and np.isfinite(se) and abs(x - y) > th["finding_z"] * se  # noqa: E731
+                            and abs(x - y) > th["finding_rel"] * max(abs(x), abs(y)))
+        if far(bv[n], uv[n]):
             out.append(f"the data need {n} = {_fmt(bv[n], se)}; your model had {_fmt(uv[n])} "
                        f"(moved by {abs(d) / se:.0f} standard errors in the baseline refit)")
+        if far(cv[n], bv[n]):
+            out.append(f"under the noise found in the data (generalised least squares) {n} = {_fmt(bv[n], se)}; "
+                       f"the unweighted calibration fit reached {_fmt(cv[n])}: that fit is not the one to keep")
     top = verdict.get("top_effect")
     if top and top in conf:
         c = conf[top]
@@ -276,24 +288,38 @@ def _refit(P, base, ent, score, user, th):
     the baseline optimum with the score test's linearised estimate, and the user's own parameters
     with the effect at that estimate.  A baseline that absorbed a missing effect by moving its
     parameters (the network locking stretch standing in for pressure dependence, found on the
-    development trials) sits in another basin than the model with the effect."""
+    development trials) sits in another basin than the model with the effect.
+
+    If both end above the baseline's objective (the nested model's optimum cannot be worse, so those
+    fits did not converge; 73 of the second final run's 197 refits read p_refit = 1, which this or
+    no whitened improvement gives), a third start: the baseline optimum with the effect 1 % of its
+    typical magnitude off its null, from where descent can only improve on the baseline."""
     free = base.free + [n for n in ent.free_names() if n not in base.free]
-    starts = [_start_for(ent, base.params, score.psi_hat)]
+    starts = [("baseline optimum", _start_for(ent, base.params, score.psi_hat))]
     if user is not None and not ent.is_active(user):
         try:
-            starts.append(_start_for(ent, user, score.psi_hat))
+            starts.append(("your parameters", _start_for(ent, user, score.psi_hat)))
         except BcpError:
             pass
+    near_null = {p.name: p.null + 0.01 * (p.typical - p.null) for p in ent.parameters}
+    ob = base.fit_info.get("objective", np.inf)
     best, err = None, ""
-    for k, st in enumerate(starts):
+    k = 0
+    while k < len(starts):
+        label, st = starts[k]
+        k += 1
         try:
             M = fit_model(P, f"{base.name} + {ent.name}", st, free, ent.bounds(), int(th["refit_max_nfev"]))
         except (BcpError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
             err = str(exc)
-            continue
-        M.fit_info["start"] = "baseline optimum" if k == 0 else "your parameters"
-        if best is None or M.fit_info.get("objective", np.inf) < best.fit_info.get("objective", np.inf):
-            best = M
+            M = None
+        if M is not None:
+            M.fit_info["start"] = label
+            if best is None or M.fit_info.get("objective", np.inf) < best.fit_info.get("objective", np.inf):
+                best = M
+        if k == len(starts) and near_null and not (best is not None and best.fit_info.get("objective", np.inf) <= ob * (1 + 1e-9)):
+            starts.append(("baseline optimum, effect near its null", ent.apply(base.params, **near_null)))
+            near_null = {}
     return best, err
 
 
@@ -304,7 +330,7 @@ class NoiseEstimateError(DiagnosisError):
 def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user=None):
     ents = _candidates(base.params, (), only)
     try:
-        an = analyse(P, base, ents, th, progress=progress, seed=seed)
+        an = analyse(P, base, ents, th, progress=progress, seed=seed, user=user)
     except np.linalg.LinAlgError as exc:
         raise NoiseEstimateError(
             f"the noise model and the score tests cannot be computed from the residuals of {base.name!r} ({exc}): "
@@ -327,7 +353,7 @@ def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user
         ent = _get_entry(s.effect)
         if progress:
             progress(f"  refitting with {s.effect} ...")
-        M, err = _refit(P, base, ent, s, user, th)
+        M, err = _refit(P, an.baseline or base, ent, s, user, th)   # psi_hat is at the GLS baseline
         if M is None:
             s.note = (s.note + "; " if s.note else "") + f"refit failed, not confirmed: {err}"
             continue
@@ -340,7 +366,7 @@ def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user
             s.note = (s.note + "; " if s.note else "") + "held-out prediction failed on " + "; ".join(
                 f"{k}: {v}" for k, v in cvm["failed"].items())
     v = decide(scores, conf, lof, th, an.noise)
-    st = Step(base, cvb, scores, lof, conf, v, models, noise=an.noise)
+    st = Step(base, cvb, scores, lof, conf, v, models, noise=an.noise, gls=an.baseline)
     st.findings = _findings(user or base.params, base, an, conf, v, th)
     if suggest:
         from fits.diagnostics.suggest import identifying_tests, mimic_params, separating_tests
@@ -402,7 +428,7 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
     try:
         if refit_baseline:
             say(f"baseline fit ({len(free)} free: {', '.join(free)}) ...")
-            base = fit_model(P, "baseline", params, free, None, int(th["refit_max_nfev"]))
+            base = fit_model(P, "baseline", params, free, None, int(th["baseline_max_nfev"]))
         else:
             base = evaluate_model(P, "baseline", params, free)
     except (DiagnosisError, BcpError) as exc:

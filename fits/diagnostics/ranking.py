@@ -272,7 +272,7 @@ class Analysis:
         a whitened RSS above the baseline's (p_refit = 1) although their held-out error fell."""
         rss = self.whitened_rss(P, M)
         if self.polish_iterations > 0:
-            Mp = whitened_polish(P, M, self.ns, self.Ls, self.polish_iterations)
+            Mp = whitened_polish(P, M, self.ns, self.Ls, self.polish_iterations, hold_bounds=False)
             if Mp is not M:
                 rss = min(rss, self.whitened_rss(P, Mp))
         return rss
@@ -299,16 +299,18 @@ class Analysis:
                 if rss0 > 0 else 1.0, "rss0_refit": rss0, "rss1_refit": rss1, "se": se}
 
 
-def whitened_polish(P: Problem, M: ModelEval, ns: NoiseStructure, Ls, iterations: int) -> ModelEval:
+def whitened_polish(P: Problem, M: ModelEval, ns: NoiseStructure, Ls, iterations: int,
+                    hold_bounds: bool = True) -> ModelEval:
     """``M`` moved by at most ``iterations`` Levenberg-Marquardt steps on ||L^-1 r(theta)||^2 over its
-    interior free parameters (those at a bound of the fit stay there; steps are clipped to the
-    bounds), each accepted only if a real model run lowers the whitened RSS; a new Jacobian after
-    each accepted step.  Returns ``M`` itself when no step is accepted."""
+    interior free parameters (with ``hold_bounds``, those at a bound of the fit stay there; else all
+    free parameters; steps are clipped to the bounds), each accepted only if a real model run lowers
+    the whitened RSS; a new Jacobian after each accepted step.  Returns ``M`` itself when no step is
+    accepted."""
     rows = P.rows
     a = (P.w / P.scale)[:, None]
     b = M.fit_info.get("bounds") or {}
     vals = M.params.all_values()
-    cols = [j for j, keep in enumerate(M.interior()) if keep]
+    cols = [j for j, keep in enumerate(M.interior()) if keep or not hold_bounds]
     if not cols:
         return M
     names = [M.free[j] for j in cols]
@@ -398,18 +400,71 @@ def _sensitivities(P, base, entries, progress):
     return out
 
 
+def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, user=None) -> ModelEval:
+    """The baseline at the optimum of the *whitened* objective (generalised least squares under a
+    first noise estimate: REML on the calibration fit's residual, mean model [J, B, G]): the better
+    (lower whitened RSS) of
+
+    * the calibration fit polished by ``polish_iterations`` Levenberg-Marquardt steps on
+      ||L^-1 r(theta)||^2 (``whitened_polish``), and
+    * a whitened fit of all the free parameters from the user's values ``user`` (at most
+      ``gls_iterations`` steps, parameters free to leave a bound).
+
+    The calibration minimises the unwhitened objective; the score and lack-of-fit tests are defined
+    at the null model's maximum-likelihood estimate under the noise, which is this one.  On a null of
+    the second final run (seed 70068: five curves, specimen scatter 1.0 %) the calibration took the
+    locking stretch lambda_L_N from the user's 2.99 to its bound 20 (also from the truth: the
+    unwhitened objective is flat there), and the misfit this leaves in the hardening read as lack of
+    fit, p = 7e-9, even in the metric of the generator's own noise covariance (T = 142 on 8 degrees
+    of freedom); a polish cannot leave that flat bound."""
+    n_it = int(th["polish_iterations"])
+    if n_it <= 0:
+        return base
+    rows = P.rows
+    J = ((P.w / P.scale)[:, None] * base.interior_J())[rows]
+    ns = NoiseStructure(P, base.pred, float(th["noise_dynamic_rate"]), float(th["noise_transient_strain"]),
+                        float(th["scatter_prior_percent"]) / 100.0, float(th["scatter_prior_dof"]))
+    if progress:
+        progress("  baseline: generalised least squares under a first noise estimate ...")
+    theta, _nm, _state = ns.fit(base.r[rows], orthonormal_span(np.column_stack([J, B, G])))
+    Ls = ns.cholesky(theta)
+
+    def wrss(M):
+        rw = ns.whiten(Ls, M.r[rows])
+        return float(rw @ rw)
+
+    best = whitened_polish(P, base, ns, Ls, n_it)
+    n_gls = int(th["gls_iterations"])
+    if user is not None and n_gls > 0:
+        from fits.diagnostics.confirm import evaluate_model
+        bounds = base.fit_info.get("bounds") or {}
+        try:
+            start = evaluate_model(P, base.name, user.replace(**{n: min(max(v, bounds.get(n, (-np.inf, np.inf))[0]),
+                                                                           bounds.get(n, (-np.inf, np.inf))[1])
+                                                                 for n, v in user.all_values().items() if n in base.free}),
+                                   base.free, bounds, dict(base.fit_info))
+            alt = whitened_polish(P, start, ns, Ls, n_gls, hold_bounds=False)
+        except DiagnosisError:
+            alt = None
+        if alt is not None and wrss(alt) < wrss(best):
+            alt.fit_info["gls_start"] = "your parameters"
+            best = alt
+    return best
+
+
 def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict, progress=None,
-            seed: int = 0) -> Analysis:
+            seed: int = 0, user=None) -> Analysis:
     """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration."""
     from fits.diagnostics.bootstrap import bootstrap_statistics
 
     rows = P.rows
     a = (P.w / P.scale)[:, None]
-    r = base.r[rows]
-    J = (a * base.interior_J())[rows]
     Bfull, bnames = shared_basis(P, int(th["lof_degree"]))
     Gfull, gnames = replicate_basis(P, int(th["replicate_degree"]))
     B, G = Bfull[rows], Gfull[rows]
+    base = _gls_baseline(P, base, B, G, th, progress, user)
+    r = base.r[rows]
+    J = (a * base.interior_J())[rows]
     sens = _sensitivities(P, base, entries, progress)
     cands, scores = [], []
     for ent, S, err in sens:
@@ -453,8 +508,16 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     df.update({name: A.shape[1] for name, A, _, _ in cands})
     if progress:
         progress(f"  noise: {nm.text()}; bootstrap ({int(th['bootstrap_replicates'])} replicates) ...")
-    samples = bootstrap_statistics(ns, state, Ls, J, B, G, cands, int(th["bootstrap_replicates"]),
-                                   int(th["bootstrap_seed"]) + seed, int(th["bootstrap_fisher_steps"]))
+    # the lack-of-fit statistics' null distributions are drawn from the noise estimated under their
+    # null (mean model [J, G]: no shared alternative B, no candidate), the candidates' from the data's
+    # estimate (mean model with the candidates: a missing effect is not noise); every replicate is
+    # analysed exactly as the data (bootstrap.py)
+    theta0, nm0, _state0 = ns.fit(r, orthonormal_span(np.column_stack([J, G])))
+    n_b, seed_b, steps_b = int(th["bootstrap_replicates"]), int(th["bootstrap_seed"]) + seed, int(th["bootstrap_fisher_steps"])
+    samples = bootstrap_statistics(ns, state, Ls, J, B, G, cands, n_b, seed_b, steps_b)
+    samples.update({k: v for k, v in bootstrap_statistics(ns, state, Ls, J, B, G, [], n_b, seed_b, steps_b,
+                                                          draw_Ls=ns.cholesky(theta0)).items()
+                    if k in ("lof", "lof_shared", "lof_pure")})
     # lack of fit
     dgm = float(th["bootstrap_degenerate_mean"])
     p_lof, pe_lof = tail_pvalue(obs["lof"], samples["lof"], df["lof"], dgm)
@@ -509,6 +572,7 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
         for cs, adj in zip(ident, holm([cs.p_value for cs in ident])):
             cs.p_adjusted = float(adj)
     scores.sort(key=lambda cs: (not (cs.identifiable and not cs.error), cs.log10_p, -cs.T))
-    return Analysis(scores, lof, nm.describe() | {"text": nm.text(), "reml": state["reml"]}, ns, Ls, W,
+    return Analysis(scores, lof, nm.describe() | {"text": nm.text(), "reml": state["reml"],
+                                                  "null_model": nm0.describe() | {"text": nm0.text()}}, ns, Ls, W,
                     {k: v for k, v in samples.items()}, df, parameter_se(P, base, ns, Ls), base,
                     int(th["polish_iterations"]), dgm)

@@ -69,6 +69,9 @@ def markdown(d: dict, figures: list[str]) -> str:
           f", beyond the noise found): T = {_f(lof.get('T'))} on {lof.get('df')} degrees of freedom, "
           f"p = {_f(lof.get('p_value'))} (bootstrap-calibrated; empirical bootstrap {_f(lof.get('p_bootstrap'))}, "
           f"uncalibrated chi2 {_f(lof.get('p_chi2'))}).", ""]
+    if b.get("gls"):
+        L += ["The tests are at the baseline's optimum under the noise found (generalised least squares, start: "
+              f"{b['gls']['start']}): " + ", ".join(f"{n} = {_f(v, '.4g')}" for n, v in b["gls"]["values"].items()) + ".", ""]
     for key, label in (("lof_shared", "shared across conditions"), ("lof_pure", "at replicated conditions (pure error)")):
         part = (lof.get("parts") or {}).get(key)
         if part:

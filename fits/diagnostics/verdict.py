@@ -39,14 +39,23 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       the top's, or any significant candidate whose projected signature has |cos| >
       ``ambiguity_cos`` with it, "cannot be told apart with these tests";
     * else ``unexplained`` if the misfit is significant (lack-of-fit test at ``lof_alpha``, a
-      significant score, or a refit whose likelihood-ratio p is below ``alpha`` / (number refitted)
-      but whose held-out error does not confirm it), else ``adequate``.
+      significant score that no valid refit contradicts, or a refit whose likelihood-ratio p is below
+      ``alpha`` / (number refitted) but whose held-out error does not confirm it), else ``adequate``.
+      A refit tests the score's hypothesis without its linearisation, so a valid refit (one that
+      ended at or below the baseline's objective: a nested optimum) whose likelihood-ratio test is
+      not significant overrules its significant score; the report names it.  (A rate-dependent
+      modulus on a null of the second final run scored p = 3.4e-6 (Holm) from a bootstrap sample
+      whose fitted tail was far lighter than chi-square's 0.002, and its refit read p = 0.37.)
+      A refit that ended above the baseline's objective did not converge and overrules nothing.
 
     Every p-value here is calibrated by the parametric bootstrap of the fitted noise (``ranking.py``).
     """
     sig = [s for s in scores if s.identifiable and not s.error and s.p_adjusted < th["alpha"]]
     m = max(len(confirmations), 1)
     refit_sig = {e for e, c in confirmations.items() if c["p_refit"] < th["alpha"] / m}
+    overruled = [s for s in sig if s.effect in confirmations and s.effect not in refit_sig
+                 and confirmations[s.effect].get("refit_valid", True)]
+    sig_open = [s for s in sig if s not in overruled]
     conf = [s for s in scores if s.effect in refit_sig
             and confirmations[s.effect]["cv_error_ratio"] <= th["cv_confirm_ratio"]]
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
@@ -74,7 +83,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                              f"pooled {confirmations[top.effect]['cv_nmad_ratio']:.2f} x: weighted-mean CV NMAD "
                              f"{confirmations[top.effect]['cv_nmad']:.2f} % vs "
                              f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %)"))
-    elif lof.get("significant") or sig or refit_sig:
+    elif lof.get("significant") or sig_open or refit_sig:
         why = []
         if lof.get("significant"):
             why.append(f"lack-of-fit test p = {lof['p_value']:.3g}"
@@ -82,13 +91,17 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
         if confirmations:
             why.append("refitted but not confirmed (refit p / held-out ratio): " + ", ".join(
                 f"{e} ({c['p_refit']:.2g} / {c['cv_error_ratio']:.2f})" for e, c in confirmations.items()))
-        elif sig:
-            why.append("significant score but not refitted: " + ", ".join(s.effect for s in sig))
+        elif sig_open:
+            why.append("significant score but not refitted: " + ", ".join(s.effect for s in sig_open))
         out.update(verdict="unexplained", top_effect=None,
                    evidence="significant misfit that no catalogue effect explains: " + "; ".join(why))
     else:
         out.update(verdict="adequate", top_effect=None,
                    evidence=(f"no candidate significant at {th['alpha']:g} (Holm) and no lack of fit "
                              f"(p = {lof.get('p_value', 1.0):.3g}) beyond the noise found in the data"
-                             + (f" ({noise['text']})" if noise and noise.get("text") else "")))
+                             + (f" ({noise['text']})" if noise and noise.get("text") else "")
+                             + "".join(f"; the score test of {s.effect} was significant (Holm-adjusted p = "
+                                       f"{s.p_adjusted:.3g}) but its refit was not (likelihood-ratio p = "
+                                       f"{confirmations[s.effect]['p_refit']:.3g})" for s in overruled)))
+    out["overruled"] = [s.effect for s in overruled]
     return out

@@ -73,7 +73,7 @@ def test_baseline_that_does_not_converge():
     its limit far from its optimum, and the diagnosis says so instead of ranking from it."""
     ts = TestSet("ok", None, [_curve("a", 1e-3), _curve("b", 1e-1), _curve("c", 1e1)])
     start = bcpmat.presets.table2().replace(tau_hat=45e6, mu_N=20e6)
-    d = diagnose(ts, start, progress=None, suggest=False, thresholds={"refit_max_nfev": 3})
+    d = diagnose(ts, start, progress=None, suggest=False, thresholds={"baseline_max_nfev": 3})
     assert d.verdict == "insufficient_data"
     assert "the baseline fit did not converge" in d.insufficient[0] and "Gauss-Newton" in d.insufficient[0]
 

@@ -1,7 +1,7 @@
 """The decision thresholds are frozen: the file's bytes (SHA-256) and every value are checked, not only
-its keys.  They were frozen before the second final run of the diagnosis benchmark
-(benchmarks/results/diagnostics_v2/final2, docs/diagnostics.md; screen_alpha, polish_iterations and
-bootstrap_degenerate_mean added, every other value as in the first final run) and the benchmark uses them unchanged.
+its keys.  They were frozen before the third final run of the diagnosis benchmark
+(benchmarks/results/diagnostics_v2/final3, docs/diagnostics.md; gls_iterations and baseline_max_nfev
+added, every other value as in the second final run) and the benchmark uses them unchanged.
 Changing any of them means rerunning that benchmark and updating this test and the docs."""
 from __future__ import annotations
 
@@ -10,15 +10,15 @@ import hashlib
 from fits.diagnostics import load_thresholds
 from fits.diagnostics.verdict import THRESHOLDS_FILE
 
-SHA256 = "2b9f8c6a72f26deab8e50dcee48fa2fb608a28028875d53fca3bbe335e83f4f0"
+SHA256 = "31abc9931d0e72d60bc0d9dc33dc057d7e5629af85278026015eb054a2b4ddae"
 
 FROZEN = {
     "alpha": 0.005, "lof_alpha": 0.005, "lof_degree": 3, "replicate_degree": 4, "noise_dynamic_rate": 100.0,
     "noise_transient_strain": 0.03, "scatter_prior_percent": 2.5, "scatter_prior_dof": 2.0,
     "bootstrap_replicates": 200, "bootstrap_seed": 20260, "bootstrap_fisher_steps": 5, "bootstrap_degenerate_mean": 0.01,
     "lambda_identifiable": 9.0, "score_max_steps": 10.0, "top_k_refit": 3, "screen_alpha": 0.05,
-    "polish_iterations": 4, "cv_confirm_ratio": 0.9,
-    "ambiguity_cos": 0.9, "ambiguity_rss_gap": 0.05, "auto_max_steps": 3, "refit_max_nfev": 300,
+    "polish_iterations": 4, "gls_iterations": 12, "cv_confirm_ratio": 0.9,
+    "ambiguity_cos": 0.9, "ambiguity_rss_gap": 0.05, "auto_max_steps": 3, "baseline_max_nfev": 1000, "refit_max_nfev": 300,
     "cv_max_nfev": 100, "min_overlap_strain": 0.01, "baseline_gn_gain_max": 0.1, "finding_z": 3.0,
     "finding_rel": 0.2, "detectable_k": 2.0,
 }

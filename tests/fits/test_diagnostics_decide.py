@@ -1,0 +1,71 @@
+"""The verdict rule (``fits.diagnostics.verdict.decide``) on hand-made scores and refits: which
+evidence makes ``unexplained``, which makes ``missing_effect``, and which a refit overrules.
+
+No model runs: the inputs are what ``core._round`` hands to ``decide``."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fits.diagnostics import load_thresholds
+from fits.diagnostics.ranking import CandidateScore
+from fits.diagnostics.verdict import decide
+
+TH = load_thresholds()
+NO_LOF = {"significant": False, "p_value": 0.4}
+
+
+def _score(name, p_adj, direction=(1.0, 0.0)):
+    s = CandidateScore(name, 1, p_value=p_adj / 2, p_adjusted=p_adj)
+    s.direction = np.asarray(direction, float)
+    return s
+
+
+def _refit(p, cv=1.0, valid=True, rss=0.9):
+    c = {"p_refit": p, "cv_error_ratio": cv, "cv_median_ratio": cv, "cv_nmad_ratio": cv, "rss_ratio_refit": rss,
+         "cv_nmad": 1.0, "cv_nmad_baseline": 1.0}
+    if not valid:
+        c["refit_valid"] = False
+    return c
+
+
+def test_a_valid_refit_that_is_not_significant_overrules_its_significant_score():
+    s = _score("rate_dependent_modulus", 3.4e-6)
+    v = decide([s], {"rate_dependent_modulus": _refit(0.37)}, NO_LOF, TH)
+    assert v["verdict"] == "adequate"
+    assert v["overruled"] == ["rate_dependent_modulus"]
+    assert "rate_dependent_modulus was significant" in v["evidence"] and "p = 0.37" in v["evidence"]
+
+
+@pytest.mark.parametrize("confirmations", [{}, {"rate_dependent_modulus": _refit(1.0, valid=False)}],
+                         ids=["not refitted", "refit did not converge"])
+def test_a_significant_score_stands_without_a_valid_refit(confirmations):
+    v = decide([_score("rate_dependent_modulus", 3.4e-6)], confirmations, NO_LOF, TH)
+    assert v["verdict"] == "unexplained" and v["overruled"] == []
+
+
+def test_lack_of_fit_is_not_overruled_by_refits():
+    v = decide([_score("x", 0.5)], {"x": _refit(0.37)}, {"significant": True, "p_value": 1e-4}, TH)
+    assert v["verdict"] == "unexplained"
+
+
+def test_a_significant_refit_that_the_held_out_error_does_not_confirm_reads_unexplained():
+    # Bonferroni over the refitted: 0.004 < alpha = 0.005 alone, but not < alpha / 2 with two refitted
+    one = decide([_score("x", 0.5)], {"x": _refit(0.004, cv=1.05)}, NO_LOF, TH)
+    assert one["verdict"] == "unexplained"
+    two = decide([_score("x", 0.5), _score("y", 0.5, (0.0, 1.0))],
+                 {"x": _refit(0.004, cv=1.05), "y": _refit(0.5)}, NO_LOF, TH)
+    assert two["verdict"] == "adequate"
+
+
+def test_missing_effect_is_the_confirmed_refit_with_the_lowest_whitened_rss():
+    scores = [_score("x", 1e-4), _score("y", 1e-3, (0.0, 1.0))]
+    conf = {"x": _refit(1e-6, cv=0.8, rss=0.7), "y": _refit(1e-8, cv=0.7, rss=0.5)}
+    v = decide(scores, conf, NO_LOF, TH)
+    assert v["verdict"] == "missing_effect" and v["top_effect"] == "y"
+    assert [a["effect"] for a in v["ambiguous_with"]] == []          # 0.7 vs 0.5: not within 5 %
+    conf["x"]["rss_ratio_refit"] = 0.52
+    assert [a["effect"] for a in decide(scores, conf, NO_LOF, TH)["ambiguous_with"]] == ["x"]
+    conf["x"]["cv_error_ratio"] = 0.95                                # above cv_confirm_ratio = 0.9
+    v = decide(scores, conf, NO_LOF, TH)
+    assert v["confirmed"] == ["y"] and v["ambiguous_with"] == []
