@@ -208,3 +208,39 @@ def test_the_development_runs_before_the_second_final_run_as_the_docs_say():
     assert not new[60030]["correct"] and not new[60128]["correct"]
     s = run.summarise(list(run.load_rows(dev / "dev_plan").values()))
     assert s["n_trials"] == 56 and _kn(s["null_false_either"]) == (1, 30)
+
+
+def test_the_development_runs_before_the_third_final_run_as_the_docs_say(rows2):
+    """docs/diagnostics.md History and sections 2, 7, 9, 10: on the second final run's trials, dev1
+    (GLS baseline, overrule, third refit start) made nulls 70068, 70072, 70164 adequate and left
+    70005, 70103 unexplained (p 0.0012, 0.0019), lost 70009 (named second_flow_process) and gained
+    70077; dev2 (+ null-noise draws, baseline_max_nfev) made all nine nulls adequate (70005 p 0.0068,
+    70103 0.040, 70068 0.72) and changed none of the 15 others; dev3 (13 trials) = dev2.  The second
+    final run: 73 of 197 refits at p_refit = 1, 70068's lack of fit p 7e-9."""
+    _, run = _runner()
+    dev = RES / "dev_before_final3"
+    d1, d2, d3 = (run.load_rows(dev / k) for k in ("dev1", "dev2", "dev3"))
+    old = {r["seed"]: r for r in rows2}
+    assert len(d1) == len(d2) == 24 and len(d3) == 13 and set(d3) <= set(d2) == set(d1)
+    nulls = [k for k in d1 if d1[k]["kind"] == "null"]
+    assert len(nulls) == 9
+    assert {k for k in nulls if not old[k]["correct"]} == {70005, 70014, 70035, 70068, 70072, 70103, 70164}
+    assert {k for k in nulls if d1[k]["verdict"] == "unexplained"} == {70005, 70103}
+    assert d1[70005]["lof"]["p_value"] == pytest.approx(0.0012, abs=5e-5)
+    assert d1[70103]["lof"]["p_value"] == pytest.approx(0.0019, abs=5e-5)
+    assert all(d1[k]["verdict"] == "adequate" for k in (70068, 70072, 70164))
+    assert old[70009]["verdict"] == "unexplained" and d1[70009]["top_effect"] == "second_flow_process"
+    assert old[70077]["verdict"] == "adequate" and d1[70077]["verdict"] == "unexplained"
+    assert all(d2[k]["verdict"] == "adequate" for k in nulls)
+    assert d2[70005]["lof"]["p_value"] == pytest.approx(0.00685, abs=5e-5)
+    assert d2[70103]["lof"]["p_value"] == pytest.approx(0.040, abs=5e-4)
+    assert d2[70068]["lof"]["p_value"] == pytest.approx(0.72, abs=5e-3)
+    others = [k for k in d1 if k not in nulls]
+    assert len(others) == 15
+    assert all((d1[k]["verdict"], d1[k]["top_effect"]) == (d2[k]["verdict"], d2[k]["top_effect"]) for k in others)
+    for k in d3:      # the same answers; the lack-of-fit p to round-off (separate processes, another pass order)
+        assert (d3[k]["verdict"], d3[k]["top_effect"]) == (d2[k]["verdict"], d2[k]["top_effect"]), k
+        assert d3[k]["lof"]["p_value"] == pytest.approx(d2[k]["lof"]["p_value"], rel=1e-9), k
+    refits = [x for r in rows2 for x in r["ranking"] if x["p_refit"] is not None]
+    assert len(refits) == 197 and sum(x["p_refit"] == 1.0 for x in refits) == 73
+    assert old[70068]["lof"]["p_value"] == pytest.approx(7.3e-9, rel=0.01)
