@@ -267,8 +267,9 @@ def _findings(user: MaterialParameters, base, an, conf, verdict, th) -> list[str
                             and abs(x - y) > th["finding_rel"] * max(abs(x), abs(y)))
         if far(bv[n], uv[n]):
             out.append(f"the data need {n} = {_fmt(bv[n], se)}; your model had {_fmt(uv[n])} "
-                       f"(moved by {abs(d) / se:.0f} standard errors in the baseline refit)")
-        if far(cv[n], bv[n]):
+                       f"(moved by {abs(d) / se:.0f} standard errors in the baseline refit under the noise found)")
+        if far(cv[n], bv[n]) and far(cv[n], uv[n]):
+            # the calibration fit left the user's value for one the GLS baseline does not keep
             out.append(f"under the noise found in the data (generalised least squares) {n} = {_fmt(bv[n], se)}; "
                        f"the unweighted calibration fit reached {_fmt(cv[n])}: that fit is not the one to keep")
     top = verdict.get("top_effect")

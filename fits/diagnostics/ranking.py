@@ -453,8 +453,12 @@ def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, us
 
 
 def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict, progress=None,
-            seed: int = 0, user=None) -> Analysis:
-    """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration."""
+            seed: int = 0, user=None, gls_baseline: bool = True) -> Analysis:
+    """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration.
+
+    ``gls_baseline``: move ``base`` to the whitened optimum first (``_gls_baseline``; model runs).
+    False only for a residual that no model run reproduces (the tests of the linear machinery,
+    which hand in a drawn residual)."""
     from fits.diagnostics.bootstrap import bootstrap_statistics
 
     rows = P.rows
@@ -462,7 +466,8 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     Bfull, bnames = shared_basis(P, int(th["lof_degree"]))
     Gfull, gnames = replicate_basis(P, int(th["replicate_degree"]))
     B, G = Bfull[rows], Gfull[rows]
-    base = _gls_baseline(P, base, B, G, th, progress, user)
+    if gls_baseline:
+        base = _gls_baseline(P, base, B, G, th, progress, user)
     r = base.r[rows]
     J = (a * base.interior_J())[rows]
     sens = _sensitivities(P, base, entries, progress)

@@ -94,7 +94,7 @@ def _lof_pvalues(n_rep, noise, shared_misfit=0.0, independent_misfit=0.0, seed=0
                 sign = 1.0 if shared_misfit else rng.choice([-1.0, 1.0])   # ... or with a random sign
                 r[P.slices[k]] += (shared_misfit or independent_misfit) * sign * bump
         M = _noisy_eval(P, pred, J, r)
-        an = analyse(P, M, [], th, seed=b)
+        an = analyse(P, M, [], th, seed=b, gls_baseline=False)   # a drawn residual: no model run behind it
         out.append((an.lof["p_value"], an.lof["p_bootstrap"]))
     return np.array(out)
 
