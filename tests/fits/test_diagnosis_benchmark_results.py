@@ -244,3 +244,60 @@ def test_the_development_runs_before_the_third_final_run_as_the_docs_say(rows2):
     refits = [x for r in rows2 for x in r["ranking"] if x["p_refit"] is not None]
     assert len(refits) == 197 and sum(x["p_refit"] == 1.0 for x in refits) == 73
     assert old[70068]["lof"]["p_value"] == pytest.approx(7.3e-9, rel=0.01)
+
+
+def test_the_third_final_runs_figures_the_docs_quote():
+    """docs/diagnostics.md "Results of the third final run": stopped at 102 of 206 trials, exactly the
+    plan's first 102, all at 9f4bf69; the headline table, the per-noise rates, the per-form table and
+    the one false null (80055)."""
+    from collections import Counter
+
+    generator, run = _runner()
+    res = RES / "final3"
+    rows = run.load_rows(res)
+    plan = generator.trial_plan("final3")
+    assert len(plan) == 206 and sum(p[1] == "null" for p in plan) == 120
+    assert sorted(rows) == [p[0] for p in plan[:102]]
+    assert {r["commit"][:7] for r in rows.values()} == {"9f4bf69"}
+    rs = [rows[p[0]] for p in plan[:102]]
+    s = run.summarise(rs)
+    assert _kn(s["null_false_missing_effect"]) == (0, 59) and _kn(s["null_false_unexplained"]) == (1, 59)
+    assert _kn(s["null_false_either"]) == (1, 59) and s["null_false_either"]["ci95"][1] == pytest.approx(0.091, abs=5e-4)
+    assert _kn(s["null_insufficient_data"]) == (0, 59)
+    assert _kn(s["detectable_top1"]) == (12, 14) and s["detectable_top1"]["ci95"][0] == pytest.approx(0.572, abs=5e-4)
+    assert _kn(s["detectable_wrong_name"]) == (0, 14) and _kn(s["all_alt_top1"]) == (14, 28)
+    assert _kn(s["oracle_detectable_top1"]) == (13, 20)
+    assert _kn(s["novel_unexplained"]) == (1, 11) and s["novel_unexplained"]["ci95"][1] == pytest.approx(0.413, abs=5e-4)
+    assert _kn(s["novel_wrong_name"]) == (2, 11) and _kn(s["oracle_detectable_novel_unexplained"]) == (1, 6)
+    assert _kn(s["two_top_in_hidden"]) == (3, 4)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.476, abs=5e-4) and s["n_confirmed"] == 19
+    assert s["trial_time_s"]["median"] == pytest.approx(52, abs=0.5)
+    assert s["trial_time_s"]["median_diagnose"] == pytest.approx(42, abs=0.5)
+    per = {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"]), _kn(d["novel_unexplained"]))
+           for nt, d in s["per_noise_type"].items()}
+    assert per == {"white": ((0, 13), (3, 4), (0, 1)), "correlated": ((1, 15), (2, 2), (0, 5)),
+                   "scatter": ((0, 18), (2, 3), (1, 1)), "mixed": ((0, 13), (5, 5), (0, 4))}
+    assert _kn(s["per_design"]["with_replicates"]["null_false_either"]) == (1, 17)
+    assert _kn(s["per_design"]["without_replicates"]["null_false_either"]) == (0, 42)
+    form = {}
+    for r in rs:
+        if r["kind"] in ("alt", "novel"):
+            f = form.setdefault(r["hidden"][0][0], Counter())
+            f["n"] += 1
+            f["det"] += r["detectable"]
+            f["det_ok"] += r["detectable"] and r["correct"]
+    got = {k: (v["n"], v["det"], v["det_ok"]) for k, v in form.items()}
+    assert got == {"arrhenius_flow": (4, 4, 4), "yield_rational": (4, 3, 3), "network_exp_temperature": (3, 3, 2),
+                   "pressure_additive": (4, 3, 2), "maxwell_network": (1, 1, 1), "eyring_beta": (1, 0, 0),
+                   "beta_rising": (2, 0, 0), "conduction_loss": (5, 0, 0), "rate_power_modulus": (4, 0, 0),
+                   "back_stress": (5, 0, 0), "mullins_damage": (1, 1, 0), "rate_locking": (5, 0, 0)}
+    (fn,) = [r for r in rs if r["kind"] == "null" and r["verdict"] != "adequate"]
+    assert fn["seed"] == 80055 and fn["design"]["replicate_groups"] == 1
+    assert fn["lof"]["p_value"] == pytest.approx(0.062, abs=5e-4)
+    top = fn["ranking"][0]
+    assert top["effect"] == "yield_evolution" and top["p_refit"] == pytest.approx(9.0e-5, rel=0.01)
+    assert top["cv_error_ratio"] == pytest.approx(1.06, abs=0.005) and top["p_adjusted"] == pytest.approx(0.0047, abs=5e-5)
+    on_file = json.loads((res / "summary.json").read_text())
+    assert on_file["partial"] is True and on_file["trials_done"] == 102
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
