@@ -302,25 +302,24 @@ def _refit(P, base, ent, score, user, th):
             starts.append(("your parameters", _start_for(ent, user, score.psi_hat)))
         except BcpError:
             pass
-    near_null = {p.name: p.null + 0.01 * (p.typical - p.null) for p in ent.parameters}
-    ob = base.fit_info.get("objective", np.inf)
     best, err = None, ""
-    k = 0
-    while k < len(starts):
-        label, st = starts[k]
-        k += 1
+
+    def attempt(label, st):
+        nonlocal best, err
         try:
             M = fit_model(P, f"{base.name} + {ent.name}", st, free, ent.bounds(), int(th["refit_max_nfev"]))
         except (BcpError, ValueError, RuntimeError, np.linalg.LinAlgError) as exc:
             err = str(exc)
-            M = None
-        if M is not None:
-            M.fit_info["start"] = label
-            if best is None or M.fit_info.get("objective", np.inf) < best.fit_info.get("objective", np.inf):
-                best = M
-        if k == len(starts) and near_null and not (best is not None and best.fit_info.get("objective", np.inf) <= ob * (1 + 1e-9)):
-            starts.append(("baseline optimum, effect near its null", ent.apply(base.params, **near_null)))
-            near_null = {}
+            return
+        M.fit_info["start"] = label
+        if best is None or M.fit_info.get("objective", np.inf) < best.fit_info.get("objective", np.inf):
+            best = M
+
+    for label, st in starts:
+        attempt(label, st)
+    if not (best is not None and best.fit_info.get("objective", np.inf) <= base.fit_info.get("objective", np.inf) * (1 + 1e-9)):
+        near_null = {p.name: p.null + 0.01 * (p.typical - p.null) for p in ent.parameters}
+        attempt("baseline optimum, effect near its null", ent.apply(base.params, **near_null))
     return best, err
 
 

@@ -400,6 +400,12 @@ def _sensitivities(P, base, entries, progress):
     return out
 
 
+def _noise_structure(P: Problem, pred, th: dict) -> NoiseStructure:
+    """The noise model's pieces (``noise.py``) at the prediction ``pred``, with the thresholds' settings."""
+    return NoiseStructure(P, pred, float(th["noise_dynamic_rate"]), float(th["noise_transient_strain"]),
+                          float(th["scatter_prior_percent"]) / 100.0, float(th["scatter_prior_dof"]))
+
+
 def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, user=None) -> ModelEval:
     """The baseline at the optimum of the *whitened* objective (generalised least squares under a
     first noise estimate: REML on the calibration fit's residual, mean model [J, B, G]): the better
@@ -422,8 +428,7 @@ def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, us
         return base
     rows = P.rows
     J = ((P.w / P.scale)[:, None] * base.interior_J())[rows]
-    ns = NoiseStructure(P, base.pred, float(th["noise_dynamic_rate"]), float(th["noise_transient_strain"]),
-                        float(th["scatter_prior_percent"]) / 100.0, float(th["scatter_prior_dof"]))
+    ns = _noise_structure(P, base.pred, th)
     if progress:
         progress("  baseline: generalised least squares under a first noise estimate ...")
     theta, _nm, _state = ns.fit(base.r[rows], orthonormal_span(np.column_stack([J, B, G])))
@@ -438,11 +443,10 @@ def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, us
     if user is not None and n_gls > 0:
         from fits.diagnostics.confirm import evaluate_model
         bounds = base.fit_info.get("bounds") or {}
+        uv = user.all_values()
+        inside = {n: float(np.clip(uv[n], *bounds.get(n, (-np.inf, np.inf)))) for n in base.free}
         try:
-            start = evaluate_model(P, base.name, user.replace(**{n: min(max(v, bounds.get(n, (-np.inf, np.inf))[0]),
-                                                                           bounds.get(n, (-np.inf, np.inf))[1])
-                                                                 for n, v in user.all_values().items() if n in base.free}),
-                                   base.free, bounds, dict(base.fit_info))
+            start = evaluate_model(P, base.name, user.replace(**inside), base.free, bounds, dict(base.fit_info))
             alt = whitened_polish(P, start, ns, Ls, n_gls, hold_bounds=False)
         except DiagnosisError:
             alt = None
@@ -500,8 +504,7 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     # candidate describes is not called noise (without the candidates, the misfit of a user's
     # tension-only effect became a 5.7 % curve-long "correlated error" and the effect was not found);
     # the curve-level degrees of freedom this uses up are why the scatter has a prior (N4)
-    ns = NoiseStructure(P, base.pred, float(th["noise_dynamic_rate"]), float(th["noise_transient_strain"]),
-                        float(th["scatter_prior_percent"]) / 100.0, float(th["scatter_prior_dof"]))
+    ns = _noise_structure(P, base.pred, th)
     X = orthonormal_span(np.column_stack([J, B, G] + [A for _, A, _, _ in cands]))
     if progress:
         progress("  noise model (REML) ...")

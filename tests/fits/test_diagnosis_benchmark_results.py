@@ -43,6 +43,29 @@ def _kn(x):
     return x["k"], x["n"]
 
 
+def _per_noise(s):
+    """Per noise type of a summary: (null false, detectable top-1, novel unexplained) as (k, n)."""
+    return {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"]), _kn(d["novel_unexplained"]))
+            for nt, d in s["per_noise_type"].items()}
+
+
+def _per_form(rows, keys):
+    """Per hidden form of the single-effect trials, the counts ``keys`` of: n trials, det(ectable),
+    det_ok (detectable and right), orc (oracle-detectable), orc_ok."""
+    from collections import Counter
+
+    form = {}
+    for r in rows:
+        if r["kind"] in ("alt", "novel"):
+            f = form.setdefault(r["hidden"][0][0], Counter())
+            f["n"] += 1
+            f["det"] += r["detectable"]
+            f["det_ok"] += r["detectable"] and r["correct"]
+            f["orc"] += r["detectable_oracle"]
+            f["orc_ok"] += r["detectable_oracle"] and r["correct"]
+    return {k: tuple(v[x] for x in keys) for k, v in form.items()}
+
+
 def test_the_figures_the_docs_quote(summary):
     s = summary
     assert s["n_trials"] == 170
@@ -135,28 +158,16 @@ def test_the_second_final_runs_false_nulls_as_the_docs_say(rows2):
 def test_the_second_final_runs_tables_and_details_as_the_docs_say(rows2):
     """docs/diagnostics.md "Results of the second final run": the per-noise-type and per-form tables,
     the run's timing, and the details quoted about its false nulls and insufficient baselines."""
-    from collections import Counter
-
     from scipy.stats import fisher_exact
 
     _, run = _runner()
     s = run.summarise(rows2)
-    per = {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"]), _kn(d["novel_unexplained"]))
-           for nt, d in s["per_noise_type"].items()}
+    per = _per_noise(s)
     assert per == {"white": ((0, 23), (3, 6), (0, 4)), "correlated": ((2, 18), (4, 8), (0, 3)),
                    "scatter": ((2, 28), (3, 4), (5, 7)), "mixed": ((1, 15), (3, 5), (1, 10))}
     assert _kn(s["per_design"]["with_replicates"]["null_false_either"]) == (3, 26)
     assert _kn(s["per_design"]["without_replicates"]["null_false_either"]) == (2, 58)
-    form = {}
-    for r in rows2:
-        if r["kind"] in ("alt", "novel"):
-            f = form.setdefault(r["hidden"][0][0], Counter())
-            f["n"] += 1
-            f["det"] += r["detectable"]
-            f["det_ok"] += r["detectable"] and r["correct"]
-            f["orc"] += r["detectable_oracle"]
-            f["orc_ok"] += r["detectable_oracle"] and r["correct"]
-    got = {k: (v["n"], v["det"], v["det_ok"], v["orc"], v["orc_ok"]) for k, v in form.items()}
+    got = _per_form(rows2, ("n", "det", "det_ok", "orc", "orc_ok"))
     assert got == {"yield_rational": (6, 5, 5, 6, 6), "network_exp_temperature": (6, 3, 3, 6, 4),
                    "arrhenius_flow": (6, 4, 4, 6, 4), "eyring_beta": (6, 4, 1, 4, 1),
                    "maxwell_network": (6, 2, 0, 5, 0), "pressure_additive": (6, 5, 0, 5, 0),
@@ -250,7 +261,6 @@ def test_the_third_final_runs_figures_the_docs_quote():
     """docs/diagnostics.md "Results of the third final run": stopped at 102 of 206 trials, exactly the
     plan's first 102, all at 9f4bf69; the headline table, the per-noise rates, the per-form table and
     the one false null (80055)."""
-    from collections import Counter
 
     generator, run = _runner()
     res = RES / "final3"
@@ -273,20 +283,12 @@ def test_the_third_final_runs_figures_the_docs_quote():
     assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.476, abs=5e-4) and s["n_confirmed"] == 19
     assert s["trial_time_s"]["median"] == pytest.approx(52, abs=0.5)
     assert s["trial_time_s"]["median_diagnose"] == pytest.approx(42, abs=0.5)
-    per = {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"]), _kn(d["novel_unexplained"]))
-           for nt, d in s["per_noise_type"].items()}
+    per = _per_noise(s)
     assert per == {"white": ((0, 13), (3, 4), (0, 1)), "correlated": ((1, 15), (2, 2), (0, 5)),
                    "scatter": ((0, 18), (2, 3), (1, 1)), "mixed": ((0, 13), (5, 5), (0, 4))}
     assert _kn(s["per_design"]["with_replicates"]["null_false_either"]) == (1, 17)
     assert _kn(s["per_design"]["without_replicates"]["null_false_either"]) == (0, 42)
-    form = {}
-    for r in rs:
-        if r["kind"] in ("alt", "novel"):
-            f = form.setdefault(r["hidden"][0][0], Counter())
-            f["n"] += 1
-            f["det"] += r["detectable"]
-            f["det_ok"] += r["detectable"] and r["correct"]
-    got = {k: (v["n"], v["det"], v["det_ok"]) for k, v in form.items()}
+    got = _per_form(rs, ("n", "det", "det_ok"))
     assert got == {"arrhenius_flow": (4, 4, 4), "yield_rational": (4, 3, 3), "network_exp_temperature": (3, 3, 2),
                    "pressure_additive": (4, 3, 2), "maxwell_network": (1, 1, 1), "eyring_beta": (1, 0, 0),
                    "beta_rising": (2, 0, 0), "conduction_loss": (5, 0, 0), "rate_power_modulus": (4, 0, 0),
