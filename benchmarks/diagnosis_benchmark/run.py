@@ -234,7 +234,8 @@ def run_trial(spec):
                      "noncentrality": s.noncentrality,
                      "p_refit": st.confirmations.get(s.effect, {}).get("p_refit"),
                      "cv_error_ratio": st.confirmations.get(s.effect, {}).get("cv_error_ratio")} for s in st.scores] if st else [],
-        "lof": {k: st.lof.get(k) for k in ("T", "df", "p_value", "p_bootstrap", "p_chi2", "parts")} if st else None,
+        "lof": {k: st.lof.get(k) for k in ("T", "df", "p_value", "p_bootstrap", "p_chi2", "parts", "likelihood_ratio")}
+                if st else None,
         "baseline_free": d.baseline.free if d.baseline is not None else None,
         "baseline_nmad": d.baseline.train_nmad if d.baseline is not None else None,
         "elapsed_s": time.perf_counter() - t0, "generate_s": t_gen, "diagnose_s": t_diag,

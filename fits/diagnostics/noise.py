@@ -37,6 +37,14 @@ maximised by projected Fisher scoring, with gradient and expected information
 
     g_k = -1/2 tr(P dSigma_k) + 1/2 (P r)^T dSigma_k (P r),   I_kl = 1/2 tr(P dSigma_k P dSigma_l).  (N3)
 
+REML values under two different mean models cannot be compared.  The lack-of-fit likelihood-ratio
+test (``lof.py``) therefore uses the profile log-likelihood, the fixed effects at their GLS estimate,
+
+    l_ML(theta) = -1/2 [log|Sigma| + r^T P r],                                              (N5)
+
+maximised in the same way (``ml=True``: tr(Sigma^-1 dSigma_k) in the gradient, Sigma^-1 in place of P
+in the information; Harville 1977, sec. 4).
+
 The specimen scatter is estimated from curve-level information only: with 4-8 curves, after the
 baseline parameters and the shared level trends have taken theirs, one to three degrees of freedom
 remain, and its REML estimate would jump between zero and twice its value from one set to the next.
@@ -131,7 +139,7 @@ class NoiseStructure:
             cls = CLASSES[1] if c.strain_rate_1_per_s >= dynamic_rate else CLASSES[0]
             D = np.abs(s[:, None] - s[None, :])
             g = np.exp(-(s - s.min()) / transient_strain)
-            self.blocks.append({"idx": idx, "D": D, "u": u, "cls": cls,
+            self.blocks.append({"idx": idx, "D": D, "u": u, "uu": np.outer(u, u), "cls": cls,
                                 "T": np.outer(g, g) * np.exp(-D / transient_strain)})
             if cls not in self.classes:
                 self.classes.append(cls)
@@ -194,7 +202,7 @@ class NoiseStructure:
         d = self.unpack(th)
         out = []
         for b in self.blocks:
-            S = (d["v_s"] * np.outer(b["u"], b["u"]) + d["v_cor"] * np.exp(-b["D"] / d["ell"])
+            S = (d["v_s"] * b["uu"] + d["v_cor"] * np.exp(-b["D"] / d["ell"])
                  + d["v_tr"][b["cls"]] * b["T"])
             S[np.diag_indices_from(S)] += d["v_w"][b["wcls"]]
             out.append(S)
@@ -204,7 +212,7 @@ class NoiseStructure:
         """dSigma/dtheta_k per parameter: a list (over blocks) of matrices or None (zero block)."""
         d = self.unpack(th)
         K = [np.exp(-b["D"] / d["ell"]) for b in self.blocks]
-        out = [[np.outer(b["u"], b["u"]) for b in self.blocks], K,
+        out = [[b["uu"] for b in self.blocks], K,
                [d["v_cor"] * k * b["D"] / d["ell"] for k, b in zip(K, self.blocks)]]
         for cls in self.classes:
             out.append([b["T"] if b["cls"] == cls else None for b in self.blocks])
@@ -242,10 +250,10 @@ class NoiseStructure:
         return (-(nu0 / 2 + 1) * math.log(v) - nu0 * s02 / (2 * v),
                 -(nu0 / 2 + 1) / v + nu0 * s02 / (2 * v * v), (nu0 / 2) / (v * v))
 
-    def _pieces(self, th, r, X):
-        """REML value (N2 + N4) and, per block, Sigma_b^-1, U_b = Sigma_b^-1 X_b (X^T Sigma^-1 X)^-1/2
-        and (P r)_b: everything the gradient (N3) needs, from one inverse Cholesky factor per block and
-        one QR."""
+    def _pieces(self, th, r, X, ml=False):
+        """REML value (N2 + N4; with ``ml`` the profile log-likelihood N5 + N4) and, per block,
+        Sigma_b^-1, U_b = Sigma_b^-1 X_b (X^T Sigma^-1 X)^-1/2 and (P r)_b: everything the gradient
+        (N3) needs, from one inverse Cholesky factor per block and one QR."""
         Ls = self.cholesky(th)
         Lis = [solve_triangular(L, np.eye(L.shape[0]), lower=True) for L in Ls]
         Xw = np.empty_like(X)
@@ -256,17 +264,20 @@ class NoiseStructure:
         Q, R = np.linalg.qr(Xw) if X.shape[1] else (np.zeros((self.n, 0)), np.zeros((0, 0)))
         e = rw - Q @ (Q.T @ rw)
         ld = 2.0 * sum(float(np.sum(np.log(np.diag(L)))) for L in Ls)
-        ldm = 2.0 * float(np.sum(np.log(np.abs(np.diag(R)) + 1e-300))) if X.shape[1] else 0.0
+        ldm = 2.0 * float(np.sum(np.log(np.abs(np.diag(R)) + 1e-300))) if X.shape[1] and not ml else 0.0
         val = -0.5 * (ld + ldm + float(e @ e)) + self._prior(th[0])[0]
         parts = [(Li.T @ Li, Li.T @ Q[b["idx"]], Li.T @ e[b["idx"]]) for b, Li in zip(self.blocks, Lis)]
         return val, parts
 
-    def reml(self, th, r, X):
-        return self._pieces(th, r, X)[0]
+    def reml(self, th, r, X, ml=False):
+        """The restricted log-likelihood (N2 + N4) at ``th``; with ``ml`` the profile log-likelihood (N5 + N4)."""
+        return self._pieces(th, r, X, ml)[0]
 
-    def _gradient(self, th, r, X):
-        """(value, gradient g_k of N3 + N4, the blocks' pieces, dSigma)."""
-        val, parts = self._pieces(th, r, X)
+    def _gradient(self, th, r, X, ml=False, pieces=None):
+        """(value, gradient g_k of N3 + N4, the blocks' pieces, dSigma); with ``ml`` the trace is
+        tr(Sigma^-1 dSigma_k), without the mean model's part.  ``pieces``: ``_pieces`` at ``th`` if
+        already computed (the accepted point of a scoring step)."""
+        val, parts = pieces if pieces is not None else self._pieces(th, r, X, ml)
         dS = self.dsigma_blocks(th)
         g = np.zeros(len(dS))
         for k, blocks in enumerate(dS):
@@ -274,14 +285,27 @@ class NoiseStructure:
             for (Sinv, U, Pr), D in zip(parts, blocks):
                 if D is None:
                     continue
-                tr += float(np.sum(Sinv * D)) - float(np.sum(U * (D @ U)))
+                tr += float(np.sum(Sinv * D)) - (0.0 if ml else float(np.sum(U * (D @ U))))
                 q += float(Pr @ D @ Pr)
             g[k] = -0.5 * tr + 0.5 * q
         g[0] += self._prior(th[0])[1]
         return val, g, parts, dS
 
-    def _information(self, th, X, parts, dS):
-        """Expected information I_kl = 1/2 tr(P dSigma_k P dSigma_l) (+ the prior's), with the dense P."""
+    def _information(self, th, X, parts, dS, ml=False):
+        """Expected information I_kl = 1/2 tr(P dSigma_k P dSigma_l) (+ the prior's), with the dense P
+        (with ``ml``, Sigma^-1 in place of P, which is block-diagonal: the trace is a sum over blocks)."""
+        nk = len(dS)
+        if ml:
+            Info = np.zeros((nk, nk))
+            for j, (Sinv, _U, _Pr) in enumerate(parts):
+                SdS = [None if blocks[j] is None else Sinv @ blocks[j] for blocks in dS]
+                for k in range(nk):
+                    for l in range(k, nk):
+                        if SdS[k] is not None and SdS[l] is not None:
+                            Info[k, l] += 0.5 * float(np.sum(SdS[k] * SdS[l].T))
+            Info = np.triu(Info) + np.triu(Info, 1).T
+            Info[0, 0] += self._prior(th[0])[2]
+            return Info
         n = self.n
         Pm = np.zeros((n, n))
         Uall = np.zeros((n, parts[0][1].shape[1])) if parts else np.zeros((n, 0))
@@ -296,7 +320,6 @@ class NoiseStructure:
                 if D is not None:
                     A[:, b["idx"]] = Pm[:, b["idx"]] @ D
             PdS.append(A)
-        nk = len(dS)
         Info = np.zeros((nk, nk))
         for k in range(nk):
             for l in range(k, nk):
@@ -304,9 +327,9 @@ class NoiseStructure:
         Info[0, 0] += self._prior(th[0])[2]
         return Info
 
-    def _ascend(self, th, r, X, val, g, info, lo, hi):
+    def _ascend(self, th, r, X, val, g, info, lo, hi, ml=False):
         """One projected scoring step with step halving: parameters at a bound that the gradient pushes
-        outward are held."""
+        outward are held.  Returns (theta, its log-likelihood, its ``_pieces``)."""
         free = ~(((th <= lo * (1 + 1e-9) + 1e-300) & (g < 0)) | ((th >= hi - 1e-12) & (g > 0)))
         step = np.zeros_like(th)
         if free.any():
@@ -316,14 +339,17 @@ class NoiseStructure:
         t = 1.0
         while True:
             th_new = self.project(th + t * step)
-            new = self.reml(th_new, r, X)
+            pieces = self._pieces(th_new, r, X, ml)
+            new = pieces[0]
             if new >= val - 1e-10 * (1.0 + abs(val)) or t < 1e-6:
-                return th_new, new
+                return th_new, new, pieces
             t *= 0.5
 
-    def fit(self, r, X, th0=None, max_iter=60, tol=1e-7):
+    def fit(self, r, X, th0=None, max_iter=60, tol=1e-7, ml=False):
         """REML estimate by projected Fisher scoring with step halving: (theta, model, state).
         ``state`` keeps the information at the estimate, the bootstrap's metric (``refit``).
+        With ``ml`` the maximum of the profile likelihood (N5) instead (the likelihood-ratio test of
+        the lack of fit, ``lof.py``, compares two mean models, which REML values cannot).
 
         Without ``th0`` the fit starts from four correlation lengths (0.01, 0.05, 0.2, 1 strain) and
         keeps the highest REML: the likelihood is multimodal in ell (a short OU component can stand in
@@ -334,43 +360,45 @@ class NoiseStructure:
             for ell0 in (0.01, 0.05, 0.2, 1.0):
                 st = self.start(r)
                 st[2] = math.log(ell0)
-                res = self._fit_from(r, X, st, max_iter, tol)
+                res = self._fit_from(r, X, st, max_iter, tol, ml)
                 if best is None or res[2]["reml"] > best[2]["reml"]:
                     best = res
             return best
-        return self._fit_from(r, X, th0, max_iter, tol)
+        return self._fit_from(r, X, th0, max_iter, tol, ml)
 
-    def _fit_from(self, r, X, th0, max_iter, tol):
+    def _fit_from(self, r, X, th0, max_iter, tol, ml=False):
         th = self.project(th0)
         lo, hi = self._bounds()
-        val, g, parts, dS = self._gradient(th, r, X)
+        val, g, parts, dS = self._gradient(th, r, X, ml)
         it, converged = 0, False
         for it in range(1, max_iter + 1):
-            info = self._information(th, X, parts, dS)
-            th_new, new = self._ascend(th, r, X, val, g, info, lo, hi)
+            info = self._information(th, X, parts, dS, ml)
+            th_new, new, pieces = self._ascend(th, r, X, val, g, info, lo, hi, ml)
             dval = new - val
             moved = np.max(np.abs(th_new - th) / (np.abs(th) + 1e-6))
             th = th_new
-            val, g, parts, dS = self._gradient(th, r, X)
+            val, g, parts, dS = self._gradient(th, r, X, ml, pieces)
             if abs(dval) < tol * (1.0 + abs(val)) and moved < 1e-4:
                 converged = True
                 break
-        info = self._information(th, X, parts, dS)
-        state = {"theta": th, "info": info, "reml": val, "X": X}
+        info = self._information(th, X, parts, dS, ml)
+        state = {"theta": th, "info": info, "reml": val, "X": X, "ml": ml}
         return th, self.model(th, converged, it), state
 
-    def refit(self, state, r, steps: int = 5, tol: float = 1e-5):
+    def refit(self, state, r, steps: int = 5, tol: float = 1e-5, th0=None, value: bool = False):
         """Re-estimate the noise on a bootstrap replicate ``r``: ``steps`` projected scoring steps
-        with step halving from the data's estimate, in the metric of the data's information."""
-        th = state["theta"]
-        X = state["X"]
+        with step halving from the data's estimate (or from ``th0``), in the metric of the data's
+        information, with the data's mean model and likelihood (REML or, if the data's fit was one,
+        ML).  Returns theta, or (theta, its log-likelihood) with ``value``."""
+        th = state["theta"] if th0 is None else self.project(th0)
+        X, ml = state["X"], state.get("ml", False)
         lo, hi = self._bounds()
-        val, g, _, _ = self._gradient(th, r, X)
+        val, g, _, _ = self._gradient(th, r, X, ml)
         for _ in range(steps):
-            th_new, new = self._ascend(th, r, X, val, g, state["info"], lo, hi)
+            th_new, new, pieces = self._ascend(th, r, X, val, g, state["info"], lo, hi, ml)
             done = abs(new - val) < tol * (1.0 + abs(val))
-            th = th_new
+            th, val = th_new, new
             if done:
                 break
-            val, g, _, _ = self._gradient(th, r, X)
-        return th
+            val, g, _, _ = self._gradient(th, r, X, ml, pieces)
+        return (th, val) if value else th

@@ -18,7 +18,9 @@ from the data and p-values calibrated by a parametric bootstrap.
 4. Statistics, with e0 = L^-1 r projected orthogonal to L^-1 J (one Gauss-Newton step of the
    baseline; its RSS0 = ||e0||^2):
    * lack of fit: T_lof = ||Pi_A e0||^2, A = L^-1 [B, G] orthogonal to L^-1 J; parts T_shared (B)
-     and T_pure (G orthogonal to [J, B]: with replicates, the pure-error lack-of-fit test);
+     and T_pure (G orthogonal to [J, B]: with replicates, the pure-error lack-of-fit test); reported
+     beside it, not deciding: the likelihood ratio of the mean models [J] and [J, B, G] with the noise
+     estimated under each (``lof.py``), a candidate replacement under evaluation;
    * candidate k (score / Lagrange-multiplier test in its Gauss-Newton form, Engle 1984; Davidson &
      MacKinnon 1993 ch. 6): T_k = RSS0 - min_psi ||e0 + A_k,perp psi||^2, psi in its bounds and
      within ``score_max_steps`` typical magnitudes (in units of the typical step; one-sided effects
@@ -48,6 +50,7 @@ from scipy import stats
 from scipy.optimize import lsq_linear
 
 from fits.diagnostics.catalogue import CatalogueEntry, missing_data
+from fits.diagnostics.lof import lack_of_fit_lr
 from fits.diagnostics.noise import NoiseStructure, orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, ModelEval, Problem
 
@@ -456,13 +459,30 @@ def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, us
     return best
 
 
+def _likelihood_ratio_report(ns, r, J, B, G, n_b, seed_b, steps_b, dgm, progress=None) -> dict:
+    """Reported, not deciding: the likelihood-ratio form of the lack of fit (``lof.py``, L2), its own draws."""
+    if progress:
+        progress("  lack of fit, likelihood-ratio form (noise under each mean model; bootstrap) ...")
+    lrt = lack_of_fit_lr(ns, r, J, B, G, n_b, seed_b, steps_b)
+    out = {"T": lrt.lr["lof"], "df": lrt.df["lof"], "parts": {}, "null_noise": lrt.null_noise.text(),
+           "p_chi2": float(stats.chi2.sf(lrt.lr["lof"], max(lrt.df["lof"], 1)))}
+    out["p_value"], out["p_bootstrap"] = tail_pvalue(lrt.lr["lof"], lrt.samples["lof"], lrt.df["lof"], dgm)
+    for key in ("lof_shared", "lof_pure"):
+        if key in lrt.lr and lrt.df[key]:
+            out["parts"][key] = {"T": lrt.lr[key], "df": lrt.df[key],
+                                 "p_value": tail_pvalue(lrt.lr[key], lrt.samples[key], lrt.df[key], dgm)[0]}
+    return out
+
+
 def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict, progress=None,
-            seed: int = 0, user=None, gls_baseline: bool = True) -> Analysis:
+            seed: int = 0, user=None, gls_baseline: bool = True, likelihood_ratio: bool = True) -> Analysis:
     """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration.
 
     ``gls_baseline``: move ``base`` to the whitened optimum first (``_gls_baseline``; model runs).
     False only for a residual that no model run reproduces (the tests of the linear machinery,
-    which hand in a drawn residual)."""
+    which hand in a drawn residual).  ``likelihood_ratio``: also compute the reported, not deciding,
+    likelihood-ratio form of the lack of fit (``lof.py``; 3-20 s); False only in those tests, which
+    test the deciding statistic (``lof.py`` has its own)."""
     from fits.diagnostics.bootstrap import bootstrap_statistics
 
     rows = P.rows
@@ -534,13 +554,14 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
         if df[key]:
             parts[key] = dict(zip(("p_value", "p_bootstrap"), tail_pvalue(obs[key], samples[key], df[key], dgm)))
             parts[key]["T"], parts[key]["df"] = obs[key], df[key]
+    lr_report = _likelihood_ratio_report(ns, r, J, B, G, n_b, seed_b, steps_b, dgm, progress) if likelihood_ratio else None
     fit = W.QA @ (W.QA.T @ W.e0)
     share = np.array([float(np.sum(fit[b["idx"]] ** 2)) for b in ns.blocks])
     share = share / share.sum() if share.sum() > 0 else share
     used_curves = [c for k, c in enumerate(P.curves) if rows[P.slices[k]].any()]
     lof = {"T": obs["lof"], "df": df["lof"], "p_value": p_lof, "p_bootstrap": pe_lof,
            "p_chi2": float(stats.chi2.sf(obs["lof"], max(df["lof"], 1))),
-           "significant": bool(p_lof < th["lof_alpha"]), "parts": parts,
+           "significant": bool(p_lof < th["lof_alpha"]), "parts": parts, "likelihood_ratio": lr_report,
            "rss_ratio": (W.rss0 - obs["lof"]) / W.rss0 if W.rss0 > 0 else 1.0,
            "alternatives": {"shared": bnames, "replicate": gnames},
            "curve_share": {c.test_id: float(s) for c, s in zip(used_curves, share)},

@@ -76,6 +76,12 @@ def markdown(d: dict, figures: list[str]) -> str:
         part = (lof.get("parts") or {}).get(key)
         if part:
             L.append(f"- {label}: T = {_f(part['T'])} ({part['df']} df), p = {_f(part['p_value'])}")
+    lr = lof.get("likelihood_ratio")
+    if lr:
+        L += ["", "For comparison, not deciding (a candidate replacement under evaluation, docs/diagnostics.md "
+              f"section 5): the likelihood-ratio form, the noise re-estimated under each mean model: LR = {_f(lr['T'])} "
+              f"on {lr['df']} degrees of freedom, p = {_f(lr['p_value'])} (bootstrap from the noise under the baseline "
+              f"alone: {lr['null_noise']})."]
     L.append("")
     if b.get("warnings"):
         L += ["Fit warnings:", ""] + [f"- {w}" for w in b["warnings"]] + [""]

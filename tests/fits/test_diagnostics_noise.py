@@ -11,50 +11,21 @@ on residuals drawn from a known noise model: no material simulations, so the sta
 from __future__ import annotations
 
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from bcpmat.presets import table2
 from fits.diagnostics import load_thresholds
 from fits.diagnostics.noise import NoiseStructure, orthonormal_span
-from fits.diagnostics.problem import ModelEval, Problem
 from fits.diagnostics.ranking import analyse
-from fits.testset import Curve, TestSet
-
-TRUE = {"v_s": 0.02 ** 2, "v_cor": 0.008 ** 2, "ell": 0.15, "v_tr": 0.0, "v_w": 0.003 ** 2}
-
-
-def _curves(n_curves=6, n_pts=30, rates=None):
-    rates = rates or [10 ** (-3 + 6 * k / max(n_curves - 1, 1)) for k in range(n_curves)]
-    out = []
-    for k, r in enumerate(rates):
-        x = np.linspace(0.01, 0.6, n_pts)
-        p = 50e6 * (1 - np.exp(-x / 0.03)) * (1 + 0.5 * x) * (1 + 0.1 * math.log10(r / 1e-3))
-        out.append(Curve(f"c{k}", "compression", r, 293.0, "isothermal", x, p))
-    return TestSet("noise", None, out)
-
-
-def _problem(ts):
-    P = Problem(ts)
-    pred = P.y.copy()            # the "model" is the truth; the data get the noise
-    J = np.column_stack([pred, pred * np.concatenate([c.true_strain for c in ts])])  # scale, slope
-    return P, pred, J
-
-
-def _theta(ns, d):
-    th = [d["v_s"], d["v_cor"], math.log(d["ell"])]
-    th += [d.get("v_tr", 0.0) or 1e-12 for _ in ns.classes]
-    th += [d["v_w"] for _ in ns.wclasses]
-    return ns.project(th)
-
-
-def _noisy_eval(P, pred, J, r_noise):
-    """A ModelEval whose residual is r_noise (data = pred - r_noise * scale)."""
-    P.y = pred - r_noise * P.scale
-    r = P.relres(pred)
-    return ModelEval("truth", table2(), ["mu_I", "tau_hat"], pred, r, J, 0.0)
-
+sys.path.insert(0, str(Path(__file__).parent))  # the test helpers (noise_harness)
+from noise_harness import TRUE  # noqa: E402
+from noise_harness import curves as _curves
+from noise_harness import noisy_eval as _noisy_eval
+from noise_harness import problem as _problem
+from noise_harness import theta as _theta
 
 def test_reml_recovers_a_known_noise():
     ts = _curves(12, 60)
@@ -94,7 +65,7 @@ def _lof_pvalues(n_rep, noise, shared_misfit=0.0, independent_misfit=0.0, seed=0
                 sign = 1.0 if shared_misfit else rng.choice([-1.0, 1.0])   # ... or with a random sign
                 r[P.slices[k]] += (shared_misfit or independent_misfit) * sign * bump
         M = _noisy_eval(P, pred, J, r)
-        an = analyse(P, M, [], th, seed=b, gls_baseline=False)   # a drawn residual: no model run behind it
+        an = analyse(P, M, [], th, seed=b, gls_baseline=False, likelihood_ratio=False)   # a drawn residual
         out.append((an.lof["p_value"], an.lof["p_bootstrap"]))
     return np.array(out)
 
