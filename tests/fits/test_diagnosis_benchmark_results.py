@@ -267,9 +267,9 @@ def test_the_third_final_runs_figures_the_docs_quote():
     rows = run.load_rows(res)
     plan = generator.trial_plan("final3")
     assert len(plan) == 206 and sum(p[1] == "null" for p in plan) == 120
-    assert sorted(rows) == [p[0] for p in plan[:102]]
-    assert {r["commit"][:7] for r in rows.values()} == {"9f4bf69"}
+    assert {p[0] for p in plan[:102]} <= set(rows)
     rs = [rows[p[0]] for p in plan[:102]]
+    assert {r["commit"][:7] for r in rs} == {"9f4bf69"}
     s = run.summarise(rs)
     assert _kn(s["null_false_missing_effect"]) == (0, 59) and _kn(s["null_false_unexplained"]) == (1, 59)
     assert _kn(s["null_false_either"]) == (1, 59) and s["null_false_either"]["ci95"][1] == pytest.approx(0.091, abs=5e-4)
@@ -299,7 +299,78 @@ def test_the_third_final_runs_figures_the_docs_quote():
     top = fn["ranking"][0]
     assert top["effect"] == "yield_evolution" and top["p_refit"] == pytest.approx(9.0e-5, rel=0.01)
     assert top["cv_error_ratio"] == pytest.approx(1.06, abs=0.005) and top["p_adjusted"] == pytest.approx(0.0047, abs=5e-5)
+
+
+def test_the_complete_third_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The complete third final run": 205 of the 206 trials (80202's generated
+    previous fit is outside a parameter's range and is refused), 119 at 9f4bf69 and 86 at 3c5040a
+    (rules unchanged, the likelihood-ratio form reported); the headline figures, the five false nulls,
+    and the likelihood-ratio form on the 86 later trials."""
+    generator, run = _runner()
+    res = RES / "final3"
+    rows = run.load_rows(res)
+    plan = generator.trial_plan("final3")
+    assert sorted(rows) == sorted(p[0] for p in plan if p[0] != 80202)
+    rs = [rows[p[0]] for p in plan if p[0] in rows]
+    from collections import Counter
+    assert Counter(r["commit"][:7] for r in rs) == {"9f4bf69": 119, "3c5040a": 86}
+    s = run.summarise(rs)
+    assert _kn(s["null_false_missing_effect"]) == (2, 120) and _kn(s["null_false_unexplained"]) == (3, 120)
+    assert _kn(s["null_false_either"]) == (5, 120) and s["null_false_either"]["ci95"][1] == pytest.approx(0.095, abs=5e-4)
+    assert _kn(s["null_insufficient_data"]) == (0, 120)
+    assert _kn(s["detectable_top1"]) == (19, 27) and s["detectable_top1"]["ci95"][0] == pytest.approx(0.498, abs=5e-4)
+    assert s["detectable_top1"]["ci95"][1] == pytest.approx(0.862, abs=5e-4)
+    assert _kn(s["detectable_wrong_name"]) == (6, 27) and _kn(s["all_alt_top1"]) == (23, 53)
+    assert _kn(s["oracle_detectable_top1"]) == (22, 38)
+    assert _kn(s["novel_unexplained"]) == (6, 24) and _kn(s["novel_wrong_name"]) == (4, 24)
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (6, 15)
+    assert _kn(s["two_top_in_hidden"]) == (5, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.479, abs=5e-4) and s["n_confirmed"] == 40
+    assert s["trial_time_s"]["median"] == pytest.approx(55, abs=0.5)
+    assert _kn(s["per_design"]["with_replicates"]["null_false_either"]) == (2, 39)
+    assert _kn(s["per_design"]["without_replicates"]["null_false_either"]) == (3, 81)
+    false = sorted(r["seed"] for r in rs if r["kind"] == "null" and r["verdict"] != "adequate")
+    assert false == [80055, 80109, 80124, 80162, 80201]
+    lofp = sorted(rows[x]["lof"]["p_value"] for x in false)
+    assert lofp[0] == pytest.approx(0.062, abs=5e-4) and lofp[-1] == pytest.approx(0.65, abs=5e-3)
+    assert sum(rows[x]["variant"] == "no_yield_evolution" for x in false) == 3
+    cv = {x: {c["effect"]: c["cv_error_ratio"] for c in rows[x]["ranking"] if c["p_refit"] is not None} for x in (80109, 80162)}
+    assert cv[80109]["network_temperature"] == pytest.approx(0.85, abs=5e-3)
+    assert cv[80162]["second_flow_process"] == pytest.approx(0.88, abs=5e-3)
+    later = [r for r in rs if r["commit"].startswith("3c5040a")]
+    assert all(r["lof"]["likelihood_ratio"] is not None for r in later)
+    for kind, n, k in (("null", 50, 0), ("novel", 11, 6)):
+        sub = [r for r in later if r["kind"] == kind]
+        assert len(sub) == n
+        assert sum(r["lof"]["likelihood_ratio"]["p_value"] < 0.005 for r in sub) == k
+        assert sum(r["lof"]["p_value"] < 0.005 for r in sub) == k
     on_file = json.loads((res / "summary.json").read_text())
-    assert on_file["partial"] is True and on_file["trials_done"] == 102
+    assert on_file["partial"] is True and on_file["trials_done"] == 205
     for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
         assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
+
+
+def test_the_likelihood_ratio_development_results_as_the_docs_say():
+    """docs/diagnostics.md section 5, "Development results" of the likelihood-ratio form of the lack
+    of fit (``benchmarks/diagnosis_benchmark/lof_lr_dev.py``): on the first 40 nulls of the second
+    final run 2 read p < 0.005, both ``no_heating`` designs, the other 38 above 0.04; the bootstrap
+    samples' means 0.97-1.9 x df (median 1.19); and the selected trials' values in the docs' table."""
+    generator, run = _runner()
+    rows = [json.loads(x) for x in (RES / "lof_lr_dev" / "lr_lack_of_fit.jsonl").read_text().splitlines()]
+    nulls = [r for r in rows if r["set"] == "final2 nulls, first 40"]
+    first40 = [p[0] for p in generator.trial_plan("final2") if p[1] == "null"][:40]
+    assert sorted(r["seed"] for r in nulls) == sorted(first40)
+    low = sorted((r["seed"], r["p_value"]) for r in nulls if r["p_value"] < 0.005)
+    assert [s for s, _ in low] == [70005, 70054]
+    assert low[0][1] == pytest.approx(7.3e-4, rel=0.01) and low[1][1] == pytest.approx(1.25e-3, rel=0.01)
+    assert min(r["p_value"] for r in nulls if r["p_value"] >= 0.005) > 0.04
+    rec2 = run.load_rows(RES / "final2")
+    assert {rec2[s]["variant"] for s, _ in low} == {"no_heating"}
+    ratio = sorted(r["sample_mean"] / r["df"] for r in nulls)
+    assert ratio[0] == pytest.approx(0.97, abs=0.005) and ratio[-1] == pytest.approx(1.89, abs=0.005)
+    assert (ratio[19] + ratio[20]) / 2 == pytest.approx(1.19, abs=0.005)
+    sel = {r["seed"]: r for r in rows if r["set"] == "selected"}
+    assert sel[80057]["recorded_lof_p"] == pytest.approx(0.099, abs=5e-4) and sel[80057]["p_value"] == pytest.approx(5.4e-5, rel=0.01)
+    assert sel[80100]["recorded_lof_p"] == pytest.approx(0.0086, abs=5e-5) and sel[80100]["p_value"] == pytest.approx(0.0037, rel=0.01)
+    assert sel[80093]["recorded_lof_p"] == pytest.approx(0.85, abs=5e-3) and sel[80093]["p_value"] == pytest.approx(0.90, abs=5e-3)
+    assert sel[70068]["p_value"] == pytest.approx(0.76, abs=5e-3)

@@ -85,7 +85,7 @@ def test_likelihood_ratio_nested_and_additive():
         assert np.all(res.samples[key] >= 0.0)
     np.testing.assert_allclose(res.samples["lof"], res.samples["lof_shared"] + res.samples["lof_pure"], atol=1e-9)
     # under the null the bootstrap sample's mean is near the degrees of freedom (chi-square's mean):
-    # measured 1.17 x df on this design
+    # measured 1.26 x df on this design
     assert 0.7 * res.df["lof"] < res.samples["lof"].mean() < 1.6 * res.df["lof"]
 
 
