@@ -136,6 +136,7 @@ def _run_diagnose(args) -> int:
     ts = load_testset(args.testset)
     params = MaterialParameters.from_json(args.model)
     d = diagnose(ts, params, free=args.free, add=args.add, auto=args.auto, refit_baseline=not args.no_refit,
+                 likelihood_ratio=True,
                  cv_mode=args.cv, n_steps=args.n_steps, candidates=args.candidates)
     out = d.save(args.out, figures=not args.no_figures)
     print(f"verdict: {d.verdict}" + (f" (missing effect: {d.top_effect})" if d.top_effect else ""))

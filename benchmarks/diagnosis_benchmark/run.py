@@ -187,7 +187,7 @@ def run_trial(spec):
     t_gen = time.perf_counter() - t0
     th = load_thresholds()
     start = g.baseline_params(tr)
-    d = diagnose(noisy, start, progress=None, suggest=False)
+    d = diagnose(noisy, start, progress=None, suggest=False, likelihood_ratio=True)
     t_diag = time.perf_counter() - t0 - t_gen
     st = d.steps[0] if d.steps else None
     top = d.top_effect

@@ -327,10 +327,10 @@ class NoiseEstimateError(DiagnosisError):
     """The noise model and the tests on it cannot be computed from the residuals (a singular solve)."""
 
 
-def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user=None):
+def _round(P, base, th, cv_mode, progress, suggest=True, only=None, seed=0, user=None, lr_lof=False):
     ents = _candidates(base.params, (), only)
     try:
-        an = analyse(P, base, ents, th, progress=progress, seed=seed, user=user)
+        an = analyse(P, base, ents, th, progress=progress, seed=seed, user=user, likelihood_ratio=lr_lof)
     except np.linalg.LinAlgError as exc:
         raise NoiseEstimateError(
             f"the noise model and the score tests cannot be computed from the residuals of {base.name!r} ({exc}): "
@@ -404,7 +404,7 @@ def _gn_gain(P, M) -> float:
 
 def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool = False, refit_baseline: bool = True,
              thresholds: dict | None = None, cv_mode: str = "exact", n_steps: int | None = None, progress=print,
-             suggest: bool = True, candidates=None) -> Diagnosis:
+             suggest: bool = True, candidates=None, likelihood_ratio: bool = False) -> Diagnosis:
     """Diagnose ``params`` (a fitted model) on ``testset``.
 
     ``free``: baseline free parameters (default :func:`default_free`); ``add``: effects to add in
@@ -412,7 +412,8 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
     passes (at most ``auto_max_steps``); ``candidates``: restrict the catalogue to these names;
     ``n_steps``: output increments of the constant-rate simulations (default: the simulator's);
     ``thresholds``: overrides of ``thresholds.json`` (for experiments; the CLI and the benchmark use
-    the file unchanged).
+    the file unchanged).  ``likelihood_ratio``: also report the likelihood-ratio form of the lack of
+    fit (``lof.py``; not deciding, 3-20 s per round; the CLI and the benchmark turn it on).
     """
     t0 = time.perf_counter()
     th = dict(load_thresholds())
@@ -446,7 +447,7 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
             return Diagnosis(testset, P, th, base, [], [], [], time.perf_counter() - t0, [], [reason])
     say(f"baseline NMAD {base.train_nmad:.2f} %; ranking the catalogue ...")
     try:
-        steps = [_round(P, base, th, cv_mode, progress, suggest, candidates, 0, params)]
+        steps = [_round(P, base, th, cv_mode, progress, suggest, candidates, 0, params, likelihood_ratio)]
     except (NoiseEstimateError, np.linalg.LinAlgError) as exc:
         reason = str(exc) if isinstance(exc, NoiseEstimateError) else (
             f"a linear solve failed in the first ranking round (the baseline's held-out refits or a candidate's "
