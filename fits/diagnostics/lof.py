@@ -50,8 +50,6 @@ class LackOfFitLR:
     samples: dict       #: the same keys -> bootstrap samples
     df: dict            #: the same keys -> rank of the added columns
     null_noise: NoiseModel
-    alt_noise: NoiseModel
-    null_theta: np.ndarray
 
 
 def _fit_nested(ns: NoiseStructure, r, X, th_start):
@@ -72,11 +70,11 @@ def lack_of_fit_lr(ns: NoiseStructure, r, J, B, G, n_rep: int, seed: int, steps:
     XB = orthonormal_span(np.column_stack([J, B]))
     X1 = orthonormal_span(np.column_stack([J, B, G])) if has_G else XB
     th0, nm0, st0 = _fit_nested(ns, r, X0, None)
-    thB, nmB, stB = _fit_nested(ns, r, XB, th0)
+    thB, _nmB, stB = _fit_nested(ns, r, XB, th0)
     if has_G:
-        _th1, nm1, st1 = _fit_nested(ns, r, X1, thB)
+        st1 = _fit_nested(ns, r, X1, thB)[2]
     else:
-        nm1, st1 = nmB, stB
+        st1 = stB
     l0, lB, l1 = st0["reml"], stB["reml"], st1["reml"]
     lr = {"lof": max(2.0 * (l1 - l0), 0.0)}
     df = {"lof": X1.shape[1] - X0.shape[1]}
@@ -98,4 +96,4 @@ def lack_of_fit_lr(ns: NoiseStructure, r, J, B, G, n_rep: int, seed: int, steps:
         if has_G:
             samples["lof_shared"][b] = max(2.0 * (vB - v0), 0.0)
             samples["lof_pure"][b] = max(2.0 * (v1 - vB), 0.0)
-    return LackOfFitLR(lr, samples, df, nm0, nm1, th0)
+    return LackOfFitLR(lr, samples, df, nm0)

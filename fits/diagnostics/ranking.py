@@ -475,14 +475,14 @@ def _likelihood_ratio_report(ns, r, J, B, G, n_b, seed_b, steps_b, dgm, progress
 
 
 def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict, progress=None,
-            seed: int = 0, user=None, gls_baseline: bool = True, likelihood_ratio: bool = True) -> Analysis:
+            seed: int = 0, user=None, gls_baseline: bool = True, likelihood_ratio: bool = False) -> Analysis:
     """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration.
 
     ``gls_baseline``: move ``base`` to the whitened optimum first (``_gls_baseline``; model runs).
     False only for a residual that no model run reproduces (the tests of the linear machinery,
     which hand in a drawn residual).  ``likelihood_ratio``: also compute the reported, not deciding,
-    likelihood-ratio form of the lack of fit (``lof.py``; 3-20 s); False only in those tests, which
-    test the deciding statistic (``lof.py`` has its own)."""
+    likelihood-ratio form of the lack of fit (``lof.py``; 3-20 s; ``diagnose`` passes its own
+    ``likelihood_ratio``, on in the CLI and the benchmark)."""
     from fits.diagnostics.bootstrap import bootstrap_statistics
 
     rows = P.rows
