@@ -112,7 +112,8 @@ class Problem:
 
     def jacobian(self, params: MaterialParameters, free, base_pred=None, rel_step: float = 1e-3, bounds=None):
         """Forward-difference d pred / d theta_j [Pa per unit] for the free parameters (steps into the
-        feasible side of ``bounds``; where the model cannot run one step away, the other side).
+        feasible side of ``bounds``; where the model cannot run one step away, or the step leaves the
+        parameter's physical range, the other side).
 
         Raises :class:`DiagnosisError` naming the parameter and the curve when neither side runs:
         a failed simulation is never turned into a zero sensitivity."""
@@ -122,15 +123,22 @@ class Problem:
                 raise DiagnosisError(f"model {params.name!r} fails on " + "; ".join(f"{k}: {v}" for k, v in errors.items()))
         vals = params.all_values()
         J = np.zeros((self.n, len(free)))
+
+        def run(name, value):
+            try:
+                return self.simulate(params.replace(**{name: value}))
+            except BcpError as exc:   # outside the parameter's physical range (a refit at its bound)
+                return None, {"parameter": str(exc)}
+
         for j, name in enumerate(free):
             v = vals[name]
             h = rel_step * max(abs(v), 1e-8)
             if bounds and name in bounds and v + h > bounds[name][1]:
                 h = -h
-            p2, err = self.simulate(params.replace(**{name: v + h}))
+            p2, err = run(name, v + h)
             if err:
                 h = -h
-                p2, err2 = self.simulate(params.replace(**{name: v + h}))
+                p2, err2 = run(name, v + h)
                 if err2:
                     raise DiagnosisError(
                         f"sensitivity to {name} = {v:.6g} of model {params.name!r}: the model fails at "

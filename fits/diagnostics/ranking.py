@@ -467,11 +467,19 @@ def _likelihood_ratio_report(ns, r, J, B, G, n_b, seed_b, steps_b, dgm, progress
     out = {"T": lrt.lr["lof"], "df": lrt.df["lof"], "parts": {}, "null_noise": lrt.null_noise.text(),
            "p_chi2": float(stats.chi2.sf(lrt.lr["lof"], max(lrt.df["lof"], 1)))}
     out["p_value"], out["p_bootstrap"] = tail_pvalue(lrt.lr["lof"], lrt.samples["lof"], lrt.df["lof"], dgm)
-    for key in ("lof_shared", "lof_pure"):
-        if key in lrt.lr and lrt.df[key]:
-            out["parts"][key] = {"T": lrt.lr[key], "df": lrt.df[key],
-                                 "p_value": tail_pvalue(lrt.lr[key], lrt.samples[key], lrt.df[key], dgm)[0]}
+    out["parts"] = _lof_parts(lrt.lr, lrt.samples, lrt.df, dgm)
     return out
+
+
+def _lof_parts(T: dict, samples: dict, df: dict, dgm: float) -> dict:
+    """The shared and pure-error parts of a lack-of-fit statistic (those with degrees of freedom):
+    statistic, df, calibrated and empirical bootstrap p-value."""
+    parts = {}
+    for key in ("lof_shared", "lof_pure"):
+        if key in T and df.get(key):
+            p, pe = tail_pvalue(T[key], samples[key], df[key], dgm)
+            parts[key] = {"p_value": p, "p_bootstrap": pe, "T": T[key], "df": df[key]}
+    return parts
 
 
 def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict, progress=None,
@@ -549,11 +557,7 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     # lack of fit
     dgm = float(th["bootstrap_degenerate_mean"])
     p_lof, pe_lof = tail_pvalue(obs["lof"], samples["lof"], df["lof"], dgm)
-    parts = {}
-    for key in ("lof_shared", "lof_pure"):
-        if df[key]:
-            parts[key] = dict(zip(("p_value", "p_bootstrap"), tail_pvalue(obs[key], samples[key], df[key], dgm)))
-            parts[key]["T"], parts[key]["df"] = obs[key], df[key]
+    parts = _lof_parts(obs, samples, df, dgm)
     lr_report = _likelihood_ratio_report(ns, r, J, B, G, n_b, seed_b, steps_b, dgm, progress) if likelihood_ratio else None
     fit = W.QA @ (W.QA.T @ W.e0)
     share = np.array([float(np.sum(fit[b["idx"]] ** 2)) for b in ns.blocks])

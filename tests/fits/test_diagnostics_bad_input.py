@@ -112,3 +112,20 @@ def test_singular_noise_estimate_is_named(monkeypatch):
     assert d.verdict == "insufficient_data"
     assert d.insufficient == ["the noise model and the score tests cannot be computed from the residuals of "
                               "'baseline' (Matrix is not positive definite): too few points for the fitted parameters"]
+
+
+def test_sensitivity_at_the_edge_of_a_physical_range_steps_inward():
+    """A refit that ends at the upper end of a parameter's physical range (final3 trial 80202: the
+    viscous network's n_V = 1.5) gets a backward difference there, close to the central difference
+    just inside, not a ParameterError out of the forward step."""
+    from fits.diagnostics.catalogue import get_entry
+    from fits.diagnostics.problem import Problem
+
+    ts = TestSet("two", None, [_curve("a", 1e3, n=12), _curve("b", 5e3, n=12)])
+    P = Problem(ts)
+    vn = get_entry("viscous_network")
+    with_n = lambda n: vn.apply(bcpmat.presets.table2(), eta_V=3e3, n_V=n)  # noqa: E731
+    J = P.jacobian(with_n(1.5), ["n_V"])[:, 0]
+    central = (P.simulate(with_n(1.4985))[0] - P.simulate(with_n(1.4955))[0]) / 0.003
+    assert np.all(np.isfinite(J)) and np.max(np.abs(J)) > 0
+    assert np.linalg.norm(J - central) < 0.03 * np.linalg.norm(central)
