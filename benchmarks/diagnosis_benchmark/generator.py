@@ -359,10 +359,12 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     alternative form twice, each novel effect twice, 2 two-hidden.  ``quick``: a ~10-minute subset of
     ``final`` (12 nulls, one of each alternative form and novel effect).  ``final3``: the third final
     run, seeds 80000+, with 120 nulls instead of 84 (the rest as ``final``: 206 trials), frozen before
-    it was run: with 84 nulls even 3 false answers (3.6 %) leave the upper 95 % bound above 10 %."""
-    if which == "final3":
+    it was run: with 84 nulls even 3 false answers (3.6 %) leave the upper 95 % bound above 10 %.
+    ``final4``: the final3 plan on seeds 90000+, for the rules of the remainder round (frozen before it
+    was run, docs/diagnostics.md)."""
+    if which in ("final3", "final4"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
-        seed0 = 80000
+        seed0 = {"final3": 80000, "final4": 90000}[which]
     elif which in ("final", "final_run1", "final2"):
         specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final": 60000, "final_run1": 50000, "final2": 70000}[which]

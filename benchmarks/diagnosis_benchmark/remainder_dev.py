@@ -42,7 +42,11 @@ def one(spec) -> dict:
                "lof_p": st.lof.get("p_value"),
                "cv_error_ratio": st.confirmations.get(st.verdict.get("top_effect"), {}).get("cv_error_ratio"),
                "confirmed": st.verdict.get("confirmed"), "evidence": st.verdict.get("evidence")} for st in d.steps]
-    return {"seed": seed, "kind": tr.kind, "hidden": [h for h, _ in tr.hidden], "expected": tr.expected,
+    import subprocess
+
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=HERE.parents[1]).stdout.strip()
+    return {"seed": seed, "commit": commit, "kind": tr.kind, "hidden": [h for h, _ in tr.hidden], "expected": tr.expected,
             "variant": tr.variant, "noise_type": tr.noise_type, "verdict": d.verdict, "insufficient": d.insufficient,
             "rounds": rounds, "elapsed_s": time.perf_counter() - t0}
 

@@ -227,6 +227,9 @@ def run_trial(spec):
         "cv_error_ratio": st.confirmations.get(top, {}).get("cv_error_ratio") if top and st else None,
         "truth_error_ratio": truth_ratio,
         "evidence": d.to_dict().get("evidence"),
+        "partial_effect": st.verdict.get("partial_effect") if st else None,
+        "remainder": ({k: st.verdict["remainder"].get(k) for k in ("verdict", "top_effect")}
+                      | {"lof_p": d.remainder.lof.get("p_value")} if st and d.remainder is not None else None),
         "noise_found": st.noise if st else None, "findings": st.findings if st else [],
         "insufficient": d.insufficient,
         "ranking": [{"effect": s.effect, "p_value": s.p_value, "p_bootstrap": s.p_bootstrap, "p_chi2": s.p_chi2,
@@ -291,6 +294,9 @@ def summarise(rows):
             [r for r in orc if r["kind"] == "novel" and r["detectable_oracle"]], lambda r: r["verdict"] == "unexplained")
     two = [r for r in rows if r["kind"] == "two"]
     out["two_top_in_hidden"] = _rate(two, lambda r: r["correct"])
+    # the remainder round (since final4): unexplained with a catalogue effect as a partial explanation
+    out["unexplained_with_partial_effect"] = {k: sum(1 for r in rows if r["kind"] == k and r.get("partial_effect"))
+                                              for k in ("null", "alt", "novel", "two")}
     conf = [r["cv_error_ratio"] for r in rows if r["verdict"] == "missing_effect" and r["cv_error_ratio"] is not None]
     out["median_cv_error_ratio_confirmed"] = float(np.median(conf)) if conf else None
     out["n_confirmed"] = len(conf)
@@ -358,6 +364,8 @@ def print_summary(s):
           + "; given a catalogue name " + _fmt_rate(s["novel_detectable_wrong_name"]))
     print(f"   by effect: {s['novel_by_effect']}")
     print("two hidden, top effect one of them: " + _fmt_rate(s["two_top_in_hidden"]))
+    if "unexplained_with_partial_effect" in s:
+        print(f"unexplained with a catalogue effect as a partial explanation, by kind: {s['unexplained_with_partial_effect']}")
     m = s["median_cv_error_ratio_confirmed"]
     print(f"median held-out error ratio of confirmed effects (goal <= 0.6): {'-' if m is None else f'{m:.3f}'} "
           f"({s['n_confirmed']} trials); correct ones {s['median_cv_error_ratio_confirmed_correct']}; "
@@ -394,7 +402,7 @@ def main(argv=None):
     import generator as g
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--plan", choices=("final", "final2", "final3", "final_run1", "dev", "quick"), default="final")
+    ap.add_argument("--plan", choices=("final", "final2", "final3", "final4", "final_run1", "dev", "quick"), default="final")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None)
     ap.add_argument("--summary", default=None, metavar="DIR", help="only summarise DIR/trials.jsonl")

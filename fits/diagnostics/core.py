@@ -28,7 +28,7 @@ from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model
 from fits.diagnostics.noise import orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, Problem
 from fits.diagnostics.ranking import analyse
-from fits.diagnostics.verdict import decide, load_thresholds
+from fits.diagnostics.verdict import decide, load_thresholds, with_remainder
 from fits.simulate import thermal_of
 
 __all__ = ["diagnose", "Diagnosis", "default_free", "Step", "check_data"]
@@ -127,6 +127,7 @@ class Diagnosis:
     elapsed_s: float = 0.0
     notes: list = field(default_factory=list)
     insufficient: list = field(default_factory=list)   #: why the data cannot be judged
+    remainder: Step | None = None   #: the round on the model with the first round's top effect added
 
     @property
     def verdict(self) -> str:
@@ -137,18 +138,7 @@ class Diagnosis:
         return None if self.insufficient else self.steps[0].verdict.get("top_effect")
 
     def ranking(self, step: int = 0) -> list[dict]:
-        if not self.steps:
-            return []
-        st = self.steps[step]
-        out = []
-        for s in st.scores:
-            c = st.confirmations.get(s.effect, {})
-            out.append({"effect": s.effect, "p_value": s.p_value, "p_bootstrap": s.p_bootstrap, "p_chi2": s.p_chi2,
-                        "p_adjusted": s.p_adjusted, "cv_error_ratio": c.get("cv_error_ratio"),
-                        "p_refit": c.get("p_refit"), "identifiable": s.identifiable, "T": s.T,
-                        "rss_ratio": s.rss_ratio, "noncentrality": s.noncentrality, "psi_hat": s.psi_hat,
-                        "note": s.note or s.error})
-        return out
+        return _ranking_rows(self.steps[step]) if self.steps else []
 
     def to_dict(self) -> dict:
         st0 = self.steps[0] if self.steps else None
@@ -170,6 +160,9 @@ class Diagnosis:
             "evidence": ("cannot judge these data: " + "; ".join(self.insufficient)) if self.insufficient
             else v.get("evidence"),
             "insufficient_data": self.insufficient,
+            "partial_effect": v.get("partial_effect"),
+            "remainder": (dict(v.get("remainder", {}), lack_of_fit_p=self.remainder.lof.get("p_value"),
+                               ranking=_ranking_rows(self.remainder)) if self.remainder is not None else None),
             "ambiguous_with": v.get("ambiguous_with", []),
             "suggested_tests": st0.suggestions if st0 else [],
             "noise": st0.noise if st0 else {},
@@ -189,6 +182,19 @@ class Diagnosis:
         from fits.diagnostics.report import write_outputs
 
         return write_outputs(self, out, figures=figures)
+
+
+def _ranking_rows(st: Step) -> list[dict]:
+    """The ranking table of one round (one row per candidate, in score order)."""
+    out = []
+    for s in st.scores:
+        c = st.confirmations.get(s.effect, {})
+        out.append({"effect": s.effect, "p_value": s.p_value, "p_bootstrap": s.p_bootstrap, "p_chi2": s.p_chi2,
+                    "p_adjusted": s.p_adjusted, "cv_error_ratio": c.get("cv_error_ratio"),
+                    "p_refit": c.get("p_refit"), "identifiable": s.identifiable, "T": s.T,
+                    "rss_ratio": s.rss_ratio, "noncentrality": s.noncentrality, "psi_hat": s.psi_hat,
+                    "note": s.note or s.error})
+    return out
 
 
 def _candidates(params, exclude=(), only=None):
@@ -461,6 +467,7 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
     if steps[0].cv.get("failed"):
         notes.append("the baseline's held-out refit could not predict " + "; ".join(
             f"{k} ({v})" for k, v in steps[0].cv["failed"].items()) + ": those groups count against no candidate")
+    remainder = _remainder_round(P, steps[0], th, cv_mode, progress, suggest, candidates, notes)
     for name in add:
         ent = _get_entry(name)
         if ent.is_active(cur.params):
@@ -494,6 +501,10 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
             added.append(M)
             cur = M
             say(f"auto: added {eff} (CV NMAD {cvm['cv_nmad']:.2f} %); ranking again ...")
+            if remainder is not None and M is remainder.model:   # that round is the remainder round
+                steps.append(remainder)
+                st = remainder
+                continue
             try:
                 st = _round(P, cur, th, cv_mode, progress, suggest, candidates, len(steps), None)
             except (NoiseEstimateError, np.linalg.LinAlgError) as exc:
@@ -502,9 +513,31 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
                 say(notes[-1])
                 break
             steps.append(st)
-    elif not add and steps[0].verdict["verdict"] == "missing_effect":
-        eff = steps[0].verdict["top_effect"]
+    elif not add and (steps[0].verdict.get("top_effect") or steps[0].verdict.get("partial_effect")):
+        eff = steps[0].verdict.get("top_effect") or steps[0].verdict["partial_effect"]
         c = steps[0].confirmations[eff]
         wf.append({"model": "+" + eff, "train_nmad": c["train_nmad"], "cv_nmad": c["cv_nmad"], "n_params": c["n_params"]})
         added.append(steps[0].models[eff])
-    return Diagnosis(testset, P, th, base, steps, wf, added, time.perf_counter() - t0, notes)
+    return Diagnosis(testset, P, th, base, steps, wf, added, time.perf_counter() - t0, notes, remainder=remainder)
+
+
+def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates, notes) -> Step | None:
+    """Is the misfit explained?  When the first round names an effect, the catalogue is ranked again on
+    the model with it (a second ``_round``) and the verdict becomes ``verdict.with_remainder``'s:
+    an effect that leaves a significant misfit no catalogue effect explains, and removed less than
+    ``remainder_cv_ratio`` of the held-out error, is only a partial explanation (``unexplained``).
+    Returns that round (None when nothing was named or it cannot be computed, which ``notes`` says)."""
+    v = first.verdict
+    if v["verdict"] != "missing_effect":
+        return None
+    eff = v["top_effect"]
+    if progress:
+        progress(f"is the misfit explained? ranking the catalogue again on the model with {eff} ...")
+    try:
+        st = _round(P, first.models[eff], th, cv_mode, progress, suggest, candidates, 1, None)
+    except (NoiseEstimateError, np.linalg.LinAlgError) as exc:
+        notes.append(f"the round on the model with {eff} could not be computed ({exc}): whether a misfit "
+                     "remains after adding it is not known")
+        return None
+    first.verdict = with_remainder(v, st.verdict, first.confirmations[eff]["cv_error_ratio"], th)
+    return st

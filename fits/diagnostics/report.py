@@ -20,8 +20,14 @@ def _f(x, fmt=".3g"):
 
 def markdown(d: dict, figures: list[str]) -> str:
     L = [f"# Model-gap diagnosis: {d['testset']}", "",
-         f"**Verdict: `{d['verdict']}`**" + (f" - missing effect **{d['top_effect']}**" if d["top_effect"] else ""), "",
+         f"**Verdict: `{d['verdict']}`**" + (f" - missing effect **{d['top_effect']}**" if d["top_effect"] else "")
+         + (f" - **{d['partial_effect']}** explains only part of the misfit" if d.get("partial_effect") else ""), "",
          d.get("evidence") or "", ""]
+    rm = d.get("remainder")
+    if rm:
+        L += [f"On the model with {rm['model'].lstrip('+')} added, the catalogue ranked again reads `{rm['verdict']}`"
+              + (f" (next: **{rm['top_effect']}**)" if rm.get("top_effect") else "")
+              + f": {rm.get('evidence', '')}", ""]
     if d.get("insufficient_data"):
         L += ["## Why these data cannot be judged", ""] + [f"- {r}" for r in d["insufficient_data"]] + [""]
         if d.get("notes"):

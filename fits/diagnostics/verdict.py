@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["load_thresholds", "decide", "THRESHOLDS_FILE", "VERDICTS"]
+__all__ = ["load_thresholds", "decide", "with_remainder", "THRESHOLDS_FILE", "VERDICTS"]
 
 VERDICTS = ("missing_effect", "adequate", "unexplained", "insufficient_data")
 
@@ -104,4 +104,33 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                                        f"{s.p_adjusted:.3g}) but its refit was not (likelihood-ratio p = "
                                        f"{confirmations[s.effect]['p_refit']:.3g})" for s in overruled)))
     out["overruled"] = [s.effect for s in overruled]
+    return out
+
+
+def with_remainder(first: dict, second: dict, cv_ratio: float, th: dict) -> dict:
+    """The verdict of the first round once its top effect X has been added: ``second`` is the round on
+    the model with X (the catalogue ranked again, ``core.diagnose``), ``cv_ratio`` X's held-out error
+    ratio.
+
+    A named effect must explain the misfit.  X stays the answer (``missing_effect``) when the round
+    on the model with it reads ``adequate`` (nothing left), ``missing_effect`` (a second catalogue
+    effect, reported as the remainder), or ``unexplained`` while X removed most of the held-out
+    error (``cv_ratio`` <= ``remainder_cv_ratio``; the remainder is reported beside it).  When a
+    significant misfit that no catalogue effect explains remains *and* X removed less than that,
+    the verdict is ``unexplained`` and X is reported as a partial explanation (``partial_effect``):
+    on the third final run effects outside the catalogue (a back stress, Mullins damage) were named
+    as a catalogue effect that lowered the held-out error by 12-16 % only, while a significant
+    misfit remained.
+    """
+    out = dict(first)
+    out["remainder"] = {"model": f"+{first['top_effect']}", "verdict": second["verdict"],
+                        "top_effect": second.get("top_effect"), "evidence": second.get("evidence", "")}
+    if second["verdict"] != "unexplained" or cv_ratio <= th["remainder_cv_ratio"]:
+        return out
+    x = first["top_effect"]
+    rest = second.get("evidence", "").split(": ", 1)[-1]
+    out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[],
+               evidence=(f"significant misfit that no catalogue effect explains: {x} explains part of it (confirmed; "
+                         f"held-out error {cv_ratio:.2f} x the baseline's, more than {th['remainder_cv_ratio']:g} x), and "
+                         f"with {x} added the misfit is still significant ({rest}). First round: {first['evidence']}"))
     return out

@@ -302,8 +302,8 @@ def test_the_third_final_runs_figures_the_docs_quote():
 
 
 def test_the_complete_third_final_run_as_the_docs_say():
-    """docs/diagnostics.md "The complete third final run": 205 of the 206 trials (80202's generated
-    previous fit is outside a parameter's range and is refused), 119 at 9f4bf69 and 86 at 3c5040a
+    """docs/diagnostics.md "The complete third final run": 205 of the 206 trials (80202 was refused:
+    a refit at the edge of n_V's range, the diagnosis bug fixed in f9ff6ce), 119 at 9f4bf69 and 86 at 3c5040a
     (rules unchanged, the likelihood-ratio form reported); the headline figures, the five false nulls,
     and the likelihood-ratio form on the 86 later trials."""
     generator, run = _runner()
@@ -374,3 +374,49 @@ def test_the_likelihood_ratio_development_results_as_the_docs_say():
     assert sel[80100]["recorded_lof_p"] == pytest.approx(0.0086, abs=5e-5) and sel[80100]["p_value"] == pytest.approx(0.0037, rel=0.01)
     assert sel[80093]["recorded_lof_p"] == pytest.approx(0.85, abs=5e-3) and sel[80093]["p_value"] == pytest.approx(0.90, abs=5e-3)
     assert sel[70068]["p_value"] == pytest.approx(0.76, abs=5e-3)
+
+
+def test_the_remainder_round_development_study_as_the_docs_say():
+    """docs/diagnostics.md "The remainder round: a development study on the third final run": every
+    trial of the third final run that read ``missing_effect`` rerun with ``diagnose(auto=True)``
+    (``remainder_dev.py``); the first round repeats the run's answer, the second round's verdicts by
+    what the first named, and the third final run's figures under ``remainder_cv_ratio`` = 0.5."""
+    generator, run = _runner()
+    f3 = run.load_rows(RES / "final3")
+    rem = {r["seed"]: r for r in map(json.loads, (RES / "remainder_dev" / "rounds.jsonl").read_text().splitlines())}
+    named = sorted(x for x, r in f3.items() if r["verdict"] == "missing_effect")
+    assert sorted(rem) == named and len(named) == 40
+    from collections import Counter
+    table = Counter()
+    for x, r in rem.items():
+        t = f3[x]
+        assert (r["rounds"][0]["verdict"], r["rounds"][0]["top_effect"]) == (t["verdict"], t["top_effect"])
+        group = {"alt": "right" if t["correct"] else "wrong", "two": "two", "novel": "novel", "null": "null"}[t["kind"]]
+        assert not (t["kind"] == "two" and not t["correct"])
+        table[group, r["rounds"][1]["verdict"], t["cv_error_ratio"] > 0.5] += 1
+    assert table == {("right", "adequate", False): 13, ("right", "adequate", True): 8, ("right", "unexplained", False): 2,
+                     ("wrong", "missing_effect", False): 1, ("wrong", "unexplained", False): 3,
+                     ("wrong", "unexplained", True): 2, ("novel", "unexplained", True): 4,
+                     ("null", "adequate", True): 1, ("null", "unexplained", True): 1,
+                     ("two", "adequate", False): 2, ("two", "unexplained", True): 3}
+    kept = sorted(x for x, r in rem.items() if r["rounds"][1]["verdict"] == "unexplained" and f3[x]["correct"]
+                  and f3[x]["kind"] == "alt")
+    assert kept == [80041, 80104]
+    assert f3[80041]["cv_error_ratio"] == pytest.approx(0.48, abs=5e-3) and f3[80104]["cv_error_ratio"] < 0.08
+    # the third final run read with the rule (a development figure: the rule was chosen on these trials)
+    th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())["remainder_cv_ratio"]
+    rows = []
+    for x, t in f3.items():
+        t = dict(t)
+        if x in rem and rem[x]["rounds"][1]["verdict"] == "unexplained" and t["cv_error_ratio"] > th:
+            t.update(verdict="unexplained", top_effect=None, partial_effect=t["top_effect"])
+            t["correct"] = t["kind"] == "novel"   # an alternative form or a null is then not answered right
+        rows.append(t)
+    s = run.summarise(rows)
+    assert _kn(s["novel_unexplained"]) == (10, 24) and _kn(s["novel_wrong_name"]) == (0, 24)
+    assert _kn(s["detectable_top1"]) == (19, 27) and _kn(s["detectable_wrong_name"]) == (4, 27)
+    assert _kn(s["null_false_either"]) == (5, 120) and _kn(s["null_false_missing_effect"]) == (1, 120)
+    assert _kn(s["two_top_in_hidden"]) == (2, 8)
+    assert s["unexplained_with_partial_effect"] == {"null": 1, "alt": 2, "novel": 4, "two": 3}
+    unseen = [r["hidden"][0][0] for r in f3.values() if r["kind"] == "novel" and not r["detectable_oracle"]]
+    assert len(unseen) == 9 and unseen.count("rate_locking") == 7 and unseen.count("mullins_damage") == 2

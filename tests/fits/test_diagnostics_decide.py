@@ -69,3 +69,31 @@ def test_missing_effect_is_the_confirmed_refit_with_the_lowest_whitened_rss():
     conf["x"]["cv_error_ratio"] = 0.95                                # above cv_confirm_ratio = 0.9
     v = decide(scores, conf, NO_LOF, TH)
     assert v["confirmed"] == ["y"] and v["ambiguous_with"] == []
+
+
+FIRST = {"verdict": "missing_effect", "top_effect": "x", "evidence": "score test p = 1e-9", "ambiguous_with": []}
+LEFT = {"verdict": "unexplained", "top_effect": None,
+        "evidence": "significant misfit that no catalogue effect explains: lack-of-fit test p = 1e-6"}
+
+
+@pytest.mark.parametrize("second,cv,verdict", [
+    ({"verdict": "adequate", "top_effect": None, "evidence": ""}, 0.88, "missing_effect"),
+    ({"verdict": "missing_effect", "top_effect": "y", "evidence": ""}, 0.88, "missing_effect"),
+    (LEFT, 0.3, "missing_effect"),
+    (LEFT, 0.5, "missing_effect"),
+    (LEFT, 0.51, "unexplained"),
+    (LEFT, 0.88, "unexplained"),
+], ids=["nothing left", "a second effect", "most removed", "at the ratio", "just above", "little removed"])
+def test_a_named_effect_must_explain_the_misfit(second, cv, verdict):
+    from fits.diagnostics.verdict import with_remainder
+
+    v = with_remainder(FIRST, second, cv, TH)
+    assert v["verdict"] == verdict
+    assert v["remainder"]["verdict"] == second["verdict"] and v["remainder"]["model"] == "+x"
+    if verdict == "unexplained":
+        assert v["top_effect"] is None and v["partial_effect"] == "x"
+        assert "x explains part of it" in v["evidence"] and "lack-of-fit test p = 1e-6" in v["evidence"]
+        assert "First round: score test p = 1e-9" in v["evidence"]
+    else:
+        assert v["top_effect"] == "x" and "partial_effect" not in v
+    assert FIRST["verdict"] == "missing_effect"   # the first round's verdict is not changed in place

@@ -12,7 +12,6 @@ tested, named, and the report says what value the data need.
 """
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 

@@ -10,13 +10,12 @@ from pathlib import Path
 
 import json
 
-import numpy as np
 import pytest
 
 import bcpmat
 sys.path.insert(0, str(Path(__file__).parent))  # the test helpers (diag_data)
 from diag_data import add_noise, load_novel_effects
-from fits.diagnostics import catalogue, diagnose, get_entry, load_thresholds
+from fits.diagnostics import catalogue, diagnose, get_entry
 from fits.synthetic import TestDesign, make_testset
 
 FREE = ["mu_I", "tau_hat", "m", "q", "mu_N", "lambda_L_N", "f2"]
@@ -93,6 +92,10 @@ def test_missing_effect_verdict(missing, tmp_path):
     out = missing.save(tmp_path / "d")
     d = json.loads((out / "diagnosis.json").read_text())
     assert d["verdict"] == "missing_effect" and d["top_effect"] == "pressure_dependent_flow"
+    # the misfit is explained: on the model with pressure dependence nothing is left
+    assert d["remainder"]["model"] == "+pressure_dependent_flow" and d["remainder"]["verdict"] == "adequate"
+    assert d["partial_effect"] is None and d["remainder"]["lack_of_fit_p"] > 5e-3
+    assert "ranked again reads `adequate`" in (out / "report.md").read_text()
     assert {"effect", "p_value", "cv_error_ratio"} <= set(d["ranking"][0])
     assert {"model", "train_nmad", "cv_nmad", "n_params"} <= set(d["waterfall"][0])
     for f in ("report.md", "atlas_curves.png", "atlas_features.png", "atlas_heatmap.png", "waterfall.png"):
