@@ -418,5 +418,11 @@ def test_the_remainder_round_development_study_as_the_docs_say():
     assert _kn(s["null_false_either"]) == (5, 120) and _kn(s["null_false_missing_effect"]) == (1, 120)
     assert _kn(s["two_top_in_hidden"]) == (2, 8)
     assert s["unexplained_with_partial_effect"] == {"null": 1, "alt": 2, "novel": 4, "two": 3}
+    maxwell = [f3[x]["cv_error_ratio"] for x in rem if f3[x]["kind"] == "alt"
+               and f3[x]["hidden"][0][0] == "maxwell_network" and f3[x]["top_effect"] == "second_flow_process"]
+    assert len(maxwell) == 4 and 1 - max(maxwell) == pytest.approx(0.53, abs=5e-3)
+    assert 1 - min(maxwell) == pytest.approx(0.73, abs=5e-3)
+    t = sorted(r["elapsed_s"] for r in rem.values())
+    assert round(t[0]) == 40 and round(t[-1]) == 424 and round((t[19] + t[20]) / 2) == 130
     unseen = [r["hidden"][0][0] for r in f3.values() if r["kind"] == "novel" and not r["detectable_oracle"]]
     assert len(unseen) == 9 and unseen.count("rate_locking") == 7 and unseen.count("mullins_damage") == 2
