@@ -426,3 +426,43 @@ def test_the_remainder_round_development_study_as_the_docs_say():
     assert round(t[0]) == 40 and round(t[-1]) == 424 and round((t[19] + t[20]) / 2) == 130
     unseen = [r["hidden"][0][0] for r in f3.values() if r["kind"] == "novel" and not r["detectable_oracle"]]
     assert len(unseen) == 9 and unseen.count("rate_locking") == 7 and unseen.count("mullins_damage") == 2
+
+
+def test_the_fourth_final_runs_first_127_trials_as_the_docs_say():
+    """docs/diagnostics.md "The fourth final run": its first 127 of 206 trials (stopped at a session's
+    end), 116 at 3f39c4e and 11 at 91316fc (the same code), the partial figures, the false nulls and
+    the detectable misses."""
+    generator, run = _runner()
+    res = RES / "final4"
+    rows = run.load_rows(res)
+    plan = generator.trial_plan("final4")
+    rs = [rows[p[0]] for p in plan if p[0] in rows]
+    assert len(rs) == len(rows) == 127
+    from collections import Counter
+    assert Counter(r["commit"][:7] for r in rs) == {"3f39c4e": 116, "91316fc": 11}
+    s = run.summarise(rs)
+    assert _kn(s["null_false_either"]) == (2, 75) and s["null_false_either"]["ci95"][1] == pytest.approx(0.093, abs=5e-4)
+    assert _kn(s["null_false_missing_effect"]) == (0, 75)
+    assert _kn(s["detectable_top1"]) == (11, 13) and _kn(s["detectable_wrong_name"]) == (0, 13)
+    assert s["detectable_top1"]["ci95"][0] == pytest.approx(0.546, abs=5e-4)
+    assert _kn(s["oracle_detectable_top1"]) == (15, 17)
+    assert _kn(s["novel_unexplained"]) == (7, 14) and _kn(s["novel_wrong_name"]) == (0, 14)
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (7, 9)
+    assert _kn(s["two_top_in_hidden"]) == (4, 5)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.301, abs=5e-4) and s["n_confirmed"] == 20
+    assert s["unexplained_with_partial_effect"] == {"null": 1, "alt": 1, "novel": 2, "two": 0}
+    assert round(s["trial_time_s"]["median"]) == 40
+    assert s["novel_by_effect"]["rate_locking"] == {"adequate": 6, "unexplained": 0, "missing_effect": 0,
+                                                    "insufficient_data": 0}
+    assert sum(r["detectable_oracle"] for r in rs if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking") == 1
+    false = sorted(r["seed"] for r in rs if r["kind"] == "null" and r["verdict"] != "adequate")
+    assert false == [90111, 90116]
+    assert rows[90111]["partial_effect"] == "network_temperature" and rows[90116]["partial_effect"] is None
+    assert [round(rows[x]["lof"]["p_value"], 2) for x in false] == [0.11, 0.40]
+    missed = sorted(r["seed"] for r in rs if r["kind"] == "alt" and r["detectable"] and not r["correct"])
+    assert missed == [90020, 90125]
+    assert rows[90020]["verdict"] == "adequate" and rows[90125]["partial_effect"] == "viscous_network"
+    on_file = json.loads((res / "summary.json").read_text())
+    assert on_file["partial"] is True and on_file["trials_done"] == 127
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
