@@ -139,9 +139,8 @@ def _run_diagnose(args) -> int:
                  likelihood_ratio=True,
                  cv_mode=args.cv, n_steps=args.n_steps, candidates=args.candidates)
     out = d.save(args.out, figures=not args.no_figures)
-    partial = d.steps[0].verdict.get("partial_effect") if d.steps else None
     print(f"verdict: {d.verdict}" + (f" (missing effect: {d.top_effect})" if d.top_effect else "")
-          + (f" ({partial} explains only part of the misfit)" if partial else ""))
+          + (f" ({d.partial_effect} explains only part of the misfit)" if d.partial_effect else ""))
     print(d.to_dict().get("evidence", ""))
     if d.insufficient:
         print(f"wrote {out / 'diagnosis.json'} and {out / 'report.md'}")

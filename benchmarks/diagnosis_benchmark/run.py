@@ -227,7 +227,7 @@ def run_trial(spec):
         "cv_error_ratio": st.confirmations.get(top, {}).get("cv_error_ratio") if top and st else None,
         "truth_error_ratio": truth_ratio,
         "evidence": d.to_dict().get("evidence"),
-        "partial_effect": st.verdict.get("partial_effect") if st else None,
+        "partial_effect": d.partial_effect,
         "remainder": ({k: st.verdict["remainder"].get(k) for k in ("verdict", "top_effect")}
                       | {"lof_p": d.remainder.lof.get("p_value")} if st and d.remainder is not None else None),
         "noise_found": st.noise if st else None, "findings": st.findings if st else [],

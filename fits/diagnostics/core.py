@@ -137,6 +137,11 @@ class Diagnosis:
     def top_effect(self):
         return None if self.insufficient else self.steps[0].verdict.get("top_effect")
 
+    @property
+    def partial_effect(self):
+        """A confirmed effect that explains only part of an ``unexplained`` misfit (``verdict.with_remainder``)."""
+        return None if self.insufficient or not self.steps else self.steps[0].verdict.get("partial_effect")
+
     def ranking(self, step: int = 0) -> list[dict]:
         return _ranking_rows(self.steps[step]) if self.steps else []
 
@@ -160,7 +165,7 @@ class Diagnosis:
             "evidence": ("cannot judge these data: " + "; ".join(self.insufficient)) if self.insufficient
             else v.get("evidence"),
             "insufficient_data": self.insufficient,
-            "partial_effect": v.get("partial_effect"),
+            "partial_effect": self.partial_effect,
             "remainder": (dict(v.get("remainder", {}), lack_of_fit_p=self.remainder.lof.get("p_value"),
                                ranking=_ranking_rows(self.remainder)) if self.remainder is not None else None),
             "ambiguous_with": v.get("ambiguous_with", []),
@@ -514,7 +519,7 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
                 break
             steps.append(st)
     elif not add and (steps[0].verdict.get("top_effect") or steps[0].verdict.get("partial_effect")):
-        eff = steps[0].verdict.get("top_effect") or steps[0].verdict["partial_effect"]
+        eff = steps[0].verdict.get("top_effect") or steps[0].verdict.get("partial_effect")
         c = steps[0].confirmations[eff]
         wf.append({"model": "+" + eff, "train_nmad": c["train_nmad"], "cv_nmad": c["cv_nmad"], "n_params": c["n_params"]})
         added.append(steps[0].models[eff])
