@@ -49,6 +49,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       A refit that ended above the baseline's objective did not converge and overrules nothing.
 
     Every p-value here is calibrated by the parametric bootstrap of the fitted noise (``ranking.py``).
+    An ``unexplained`` verdict lists its reasons in ``reasons`` (the evidence is their sentence;
+    ``with_remainder`` quotes them).
     """
     sig = [s for s in scores if s.identifiable and not s.error and s.p_adjusted < th["alpha"]]
     m = max(len(confirmations), 1)
@@ -59,7 +61,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     conf = [s for s in scores if s.effect in refit_sig
             and confirmations[s.effect]["cv_error_ratio"] <= th["cv_confirm_ratio"]]
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
-           "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": ""}
+           "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": "",
+           "reasons": []}
     if conf:
         top = min(conf, key=lambda s: confirmations[s.effect]["rss_ratio_refit"])
         rt = confirmations[top.effect]["cv_error_ratio"]
@@ -93,7 +96,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                 f"{e} ({c['p_refit']:.2g} / {c['cv_error_ratio']:.2f})" for e, c in confirmations.items()))
         elif sig_open:
             why.append("significant score but not refitted: " + ", ".join(s.effect for s in sig_open))
-        out.update(verdict="unexplained", top_effect=None,
+        out.update(verdict="unexplained", top_effect=None, reasons=why,
                    evidence="significant misfit that no catalogue effect explains: " + "; ".join(why))
     else:
         out.update(verdict="adequate", top_effect=None,
@@ -128,8 +131,8 @@ def with_remainder(first: dict, second: dict, cv_ratio: float, th: dict) -> dict
     if second["verdict"] != "unexplained" or cv_ratio <= th["remainder_cv_ratio"]:
         return out
     x = first["top_effect"]
-    rest = second.get("evidence", "").split(": ", 1)[-1]
-    out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[],
+    rest = "; ".join(second.get("reasons", []))
+    out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[], reasons=second.get("reasons", []),
                evidence=(f"significant misfit that no catalogue effect explains: {x} explains part of it (confirmed; "
                          f"held-out error {cv_ratio:.2f} x the baseline's, more than {th['remainder_cv_ratio']:g} x), and "
                          f"with {x} added the misfit is still significant ({rest}). First round: {first['evidence']}"))

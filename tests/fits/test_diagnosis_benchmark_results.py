@@ -428,41 +428,82 @@ def test_the_remainder_round_development_study_as_the_docs_say():
     assert len(unseen) == 9 and unseen.count("rate_locking") == 7 and unseen.count("mullins_damage") == 2
 
 
-def test_the_fourth_final_runs_first_127_trials_as_the_docs_say():
-    """docs/diagnostics.md "The fourth final run": its first 127 of 206 trials (stopped at a session's
-    end), 116 at 3f39c4e and 11 at 91316fc (the same code), the partial figures, the false nulls and
-    the detectable misses."""
+def test_the_fourth_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The fourth final run": all 206 trials (116 at 3f39c4e, 11 at 91316fc, 79 at
+    5df57f7, the same code), its first 127 as reported when it stopped, every figure of the table,
+    the false nulls, the six detectable misses and their causes, and what the remainder rule did."""
     generator, run = _runner()
     res = RES / "final4"
     rows = run.load_rows(res)
     plan = generator.trial_plan("final4")
-    rs = [rows[p[0]] for p in plan if p[0] in rows]
-    assert len(rs) == len(rows) == 127
+    assert sorted(rows) == sorted(p[0] for p in plan)                       # 206 trials, none missing
     from collections import Counter
-    assert Counter(r["commit"][:7] for r in rs) == {"3f39c4e": 116, "91316fc": 11}
-    s = run.summarise(rs)
-    assert _kn(s["null_false_either"]) == (2, 75) and s["null_false_either"]["ci95"][1] == pytest.approx(0.093, abs=5e-4)
-    assert _kn(s["null_false_missing_effect"]) == (0, 75)
-    assert _kn(s["detectable_top1"]) == (11, 13) and _kn(s["detectable_wrong_name"]) == (0, 13)
-    assert s["detectable_top1"]["ci95"][0] == pytest.approx(0.546, abs=5e-4)
-    assert _kn(s["oracle_detectable_top1"]) == (15, 17)
-    assert _kn(s["novel_unexplained"]) == (7, 14) and _kn(s["novel_wrong_name"]) == (0, 14)
-    assert _kn(s["oracle_detectable_novel_unexplained"]) == (7, 9)
-    assert _kn(s["two_top_in_hidden"]) == (4, 5)
-    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.301, abs=5e-4) and s["n_confirmed"] == 20
-    assert s["unexplained_with_partial_effect"] == {"null": 1, "alt": 1, "novel": 2, "two": 0}
-    assert round(s["trial_time_s"]["median"]) == 40
-    assert s["novel_by_effect"]["rate_locking"] == {"adequate": 6, "unexplained": 0, "missing_effect": 0,
-                                                    "insufficient_data": 0}
-    assert sum(r["detectable_oracle"] for r in rs if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking") == 1
-    false = sorted(r["seed"] for r in rs if r["kind"] == "null" and r["verdict"] != "adequate")
+    assert Counter(r["commit"][:7] for r in rows.values()) == {"3f39c4e": 116, "91316fc": 11, "5df57f7": 79}
+    first = [json.loads(x) for x in (res / "trials.jsonl").read_text().splitlines() if x.strip()][:127]
+    f = run.summarise(first)
+    assert _kn(f["null_false_either"]) == (2, 75) and _kn(f["detectable_top1"]) == (11, 13)
+    assert _kn(f["novel_unexplained"]) == (7, 14) and round(f["median_cv_error_ratio_confirmed"], 3) == 0.301
+    s = run.summarise([rows[p[0]] for p in plan])
+    assert _kn(s["null_false_missing_effect"]) == (0, 120) and _kn(s["null_false_unexplained"]) == (2, 120)
+    assert s["null_false_either"]["ci95"][0] == pytest.approx(0.002, abs=5e-4)
+    assert s["null_false_either"]["ci95"][1] == pytest.approx(0.059, abs=5e-4)
+    assert _kn(s["detectable_top1"]) == (16, 22) and _kn(s["detectable_wrong_name"]) == (1, 22)
+    assert [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.498, 0.893]
+    assert _kn(s["all_alt_top1"]) == (25, 54) and _kn(s["oracle_detectable_top1"]) == (23, 31)
+    assert _kn(s["novel_unexplained"]) == (14, 24) and _kn(s["novel_wrong_name"]) == (1, 24)
+    assert [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.366, 0.779]
+    assert s["novel_wrong_name"]["ci95"][1] == pytest.approx(0.211, abs=5e-4)
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (14, 17)
+    assert _kn(s["two_top_in_hidden"]) == (6, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.383, abs=5e-4) and s["n_confirmed"] == 33
+    assert s["unexplained_with_partial_effect"] == {"null": 1, "alt": 2, "novel": 3, "two": 1}
+    assert round(s["trial_time_s"]["median"]) == 41 and round(s["trial_time_s"]["median_diagnose"]) == 33
+    # nulls: both false ones from refits
+    false = sorted(r["seed"] for r in rows.values() if r["kind"] == "null" and r["verdict"] != "adequate")
     assert false == [90111, 90116]
-    assert rows[90111]["partial_effect"] == "network_temperature" and rows[90116]["partial_effect"] is None
     assert [round(rows[x]["lof"]["p_value"], 2) for x in false] == [0.11, 0.40]
-    missed = sorted(r["seed"] for r in rs if r["kind"] == "alt" and r["detectable"] and not r["correct"])
-    assert missed == [90020, 90125]
-    assert rows[90020]["verdict"] == "adequate" and rows[90125]["partial_effect"] == "viscous_network"
+    assert rows[90111]["partial_effect"] == "network_temperature" and rows[90116]["partial_effect"] is None
+    # the six detectable misses
+    missed = sorted(r["seed"] for r in rows.values() if r["kind"] == "alt" and r["detectable"] and not r["correct"])
+    assert missed == [90020, 90125, 90139, 90149, 90168, 90189]
+    assert all(rows[x]["verdict"] == "adequate" for x in (90020, 90149, 90168))
+    assert [round(rows[x]["lof"]["p_value"], 3) for x in (90020, 90149)] == [0.020, 0.134]
+    scat = rows[90020]["noise_found"]["null_model"]["scatter_percent"], rows[90020]["noise_found"]["scatter_percent"]
+    assert rows[90020]["noise"]["scatter"] == 0 and 1.5 <= min(scat)
+    assert 1.5 <= rows[90149]["noise_found"]["scatter_percent"] <= 1.8
+    assert round(rows[90168]["clean_misfit_over_noise"], 1) == 3.3
+    assert min(x["p_value"] for x in rows[90168]["ranking"]) == pytest.approx(0.144, abs=5e-4)
+
+    def cv_of(r, e):
+        return next(x["cv_error_ratio"] for x in r["ranking"] if x["effect"] == e)
+    assert rows[90125]["partial_effect"] == "viscous_network" and round(cv_of(rows[90125], "viscous_network"), 2) == 0.88
+    assert rows[90189]["partial_effect"] == "network_temperature"
+    assert round(cv_of(rows[90189], "network_temperature"), 3) == 0.516
+    assert [f"{rows[x]['remainder']['lof_p']:.1e}" for x in (90125, 90189)] == ["1.9e-08", "4.4e-04"]
+    assert rows[90139]["top_effect"] == "pressure_dependent_flow" and round(rows[90139]["cv_error_ratio"], 2) == 0.67
+    # novel effects
+    assert s["novel_by_effect"]["rate_locking"]["adequate"] == 8
+    lock = [r for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking"]
+    assert sum(r["detectable_oracle"] for r in lock) == 1
+    named = [r["seed"] for r in rows.values() if r["kind"] == "novel" and r["verdict"] == "missing_effect"]
+    assert named == [90148] and rows[90148]["top_effect"] == "viscous_network"
+    assert rows[90093]["verdict"] == "adequate"
+    part = [r for r in rows.values() if r["kind"] == "novel" and r["partial_effect"]]
+    assert {r["partial_effect"] for r in part} == {"second_flow_process"} and len(part) == 3
+    assert [round(cv_of(r, "second_flow_process"), 2) for r in part] == [0.79, 0.81, 0.79]
+    # without the remainder rule (the partial explanation read as the first round's missing_effect)
+    def without(r):
+        return r["partial_effect"] is not None and r["partial_effect"] in generator.ALT.get(r["hidden"][0][0] if r["hidden"] else "", "-")
+    det = [r for r in rows.values() if r["kind"] == "alt" and r["detectable"]]
+    assert sum(r["correct"] or without(r) for r in det) == 18
+    nov = [r for r in rows.values() if r["kind"] == "novel"]
+    assert sum(r["verdict"] == "unexplained" and not r["partial_effect"] for r in nov) == 11
+    assert sum(r["verdict"] == "missing_effect" or bool(r["partial_effect"]) for r in nov) == 4
+    two = [r for r in rows.values() if r["kind"] == "two"]
+    assert sum(r["correct"] or r["partial_effect"] in {generator.ALT[h[0]] for h in r["hidden"]} for r in two) == 7
     on_file = json.loads((res / "summary.json").read_text())
-    assert on_file["partial"] is True and on_file["trials_done"] == 127
+    assert "partial" not in on_file and on_file["n_trials"] == 206 and round(on_file["wall_time_s"]) == 2506
     for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
         assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
+
+

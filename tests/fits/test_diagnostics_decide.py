@@ -47,6 +47,9 @@ def test_a_significant_score_stands_without_a_valid_refit(confirmations):
 def test_lack_of_fit_is_not_overruled_by_refits():
     v = decide([_score("x", 0.5)], {"x": _refit(0.37)}, {"significant": True, "p_value": 1e-4}, TH)
     assert v["verdict"] == "unexplained"
+    # the reasons as a list (read by the remainder round), and the evidence is their sentence
+    assert v["reasons"][0] == "lack-of-fit test p = 0.0001" and v["reasons"][1].startswith("refitted but not confirmed")
+    assert v["evidence"] == "significant misfit that no catalogue effect explains: " + "; ".join(v["reasons"])
 
 
 def test_a_significant_refit_that_the_held_out_error_does_not_confirm_reads_unexplained():
@@ -72,7 +75,7 @@ def test_missing_effect_is_the_confirmed_refit_with_the_lowest_whitened_rss():
 
 
 FIRST = {"verdict": "missing_effect", "top_effect": "x", "evidence": "score test p = 1e-9", "ambiguous_with": []}
-LEFT = {"verdict": "unexplained", "top_effect": None,
+LEFT = {"verdict": "unexplained", "top_effect": None, "reasons": ["lack-of-fit test p = 1e-6"],
         "evidence": "significant misfit that no catalogue effect explains: lack-of-fit test p = 1e-6"}
 
 
@@ -93,7 +96,7 @@ def test_a_named_effect_must_explain_the_misfit(second, cv, verdict):
     if verdict == "unexplained":
         assert v["top_effect"] is None and v["partial_effect"] == "x"
         assert "x explains part of it" in v["evidence"] and "lack-of-fit test p = 1e-6" in v["evidence"]
-        assert "First round: score test p = 1e-9" in v["evidence"]
+        assert "First round: score test p = 1e-9" in v["evidence"] and v["reasons"] == LEFT["reasons"]
     else:
         assert v["top_effect"] == "x" and "partial_effect" not in v
     assert FIRST["verdict"] == "missing_effect"   # the first round's verdict is not changed in place
