@@ -49,7 +49,8 @@ sys.path.insert(0, str(HERE))
 
 import refsim  # noqa: E402
 
-__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "NOVEL", "NOISE_TYPES", "baseline_params"]
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "NOVEL", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
+           "baseline_params"]
 
 #: alternative generating forms -> the catalogue effect that should be named
 ALT = {"beta_rising": "thermal_softening", "yield_rational": "yield_evolution",
@@ -59,6 +60,9 @@ ALT = {"beta_rising": "thermal_softening", "yield_rational": "yield_evolution",
        "maxwell_network": "viscous_network"}
 #: effects outside the catalogue (right answer: ``unexplained``)
 NOVEL = ("mullins_damage", "rate_locking", "back_stress")
+#: a fourth novel effect, added after the fourth final run (plan ``novel_supplement`` only; the plans
+#: above draw from ``NOVEL``): a rate-dependent hardening that acts inside the tested strain range
+NOVEL_SUPPLEMENT = ("rate_network_hardening",)
 NOISE_TYPES = ("white", "correlated", "scatter", "mixed")
 
 
@@ -116,6 +120,7 @@ def _magnitude(rng, name):
         "mullins_damage": {"D_m": u(0.3, 0.7), "lam_d": u(0.1, 0.4)},
         "rate_locking": {"c_lock": u(0.1, 0.3)},
         "back_stress": {"H_b": u(5e6, 15e6), "A_b": u(5.0, 20.0)},
+        "rate_network_hardening": {"n_h": u(0.02, 0.06)},
     }[name]
 
 
@@ -361,7 +366,11 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     run, seeds 80000+, with 120 nulls instead of 84 (the rest as ``final``: 206 trials), frozen before
     it was run: with 84 nulls even 3 false answers (3.6 %) leave the upper 95 % bound above 10 %.
     ``final4``: the final3 plan on seeds 90000+, for the rules of the remainder round (frozen before it
-    was run, docs/diagnostics.md)."""
+    was run, docs/diagnostics.md).  ``novel_supplement``: 12 trials of the novel effect
+    ``rate_network_hardening`` (seeds 95000+), the same method and thresholds as ``final4``: the
+    fourth final run's rate locking was invisible at its drawn magnitudes (docs/diagnostics.md)."""
+    if which == "novel_supplement":
+        return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
     if which in ("final3", "final4"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final3": 80000, "final4": 90000}[which]

@@ -58,6 +58,7 @@ EFFECTS = {
     "mullins_damage": ("D_m", "lam_d"),             # network N softened by its chain stretch
     "rate_locking": ("c_lock",),                    # locking stretch of N falls with log rate: 1 + (lam_L - 1)/(1 + c log10(1 + d/1e-3))
     "back_stress": ("H_b", "A_b"),                  # Armstrong-Frederick kinematic back stress in network I
+    "rate_network_hardening": ("n_h",),             # mu_N (1 + d/1e-4)^n_h: network N stiffens with the rate
 }
 
 
@@ -152,6 +153,8 @@ class _Model:
         if "mullins_damage" in e:
             p = e["mullins_damage"]
             mu *= 1.0 - p["D_m"] * (1.0 - math.exp(-max(lam_N - 1.0, 0.0) / p["lam_d"]))
+        if "rate_network_hardening" in e:   # the catalogue's rate-dependent modulus acts on mu_I only
+            mu *= (1.0 + d / 1e-4) ** e["rate_network_hardening"]["n_h"]
         if "rate_locking" in e:   # lam_L - 1 shrinks with log rate (lam_L stays above 1)
             lamL = 1.0 + (lamL - 1.0) / (1.0 + e["rate_locking"]["c_lock"] * math.log10(1.0 + d / 1e-3))
         return mu, lamL

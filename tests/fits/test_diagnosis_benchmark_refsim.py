@@ -82,3 +82,20 @@ def test_hidden_effects_act_where_they_should():
     m = refsim.RefMaterial({}, {"mullins_damage": {"D_m": 0.5, "lam_d": 0.2}})
     a, b = run(m), run(base)
     assert a[1] == pytest.approx(b[1], rel=1e-3) and a[-1] < 0.95 * b[-1]
+
+
+@pytest.mark.parametrize("rate", [1e-4, 1e-1])
+def test_rate_network_hardening_scales_network_N_by_its_rate_factor(rate):
+    """The supplement's novel effect: mu_N x (1 + d/1e-4)^n_h.  Network N acts in parallel, so the
+    uniaxial stress rises by (factor - 1) x network N's deviatoric stress (axial minus lateral) of the
+    isochoric stretch, within 0.3 % (the lateral stretch is not exactly isochoric: 0.1 % found)."""
+    x = np.array([0.2, 0.4, 0.6])
+    n_h = 0.05
+    base = refsim.RefMaterial({})
+    m = refsim.RefMaterial({}, {"rate_network_hardening": {"n_h": n_h}})
+    gain = refsim.simulate(m, "compression", rate, x)[0] - refsim.simulate(base, "compression", rate, x)[0]
+    v = base.values
+    sN = np.array([refsim.eight_chain((math.exp(-e), math.exp(e / 2), math.exp(e / 2)), v["mu_N"], v["lambda_L_N"],
+                                      v["kappa_N"])[0] for e in x])
+    expect = ((1.0 + rate / 1e-4) ** n_h - 1.0) * np.abs(sN[:, 0] - sN[:, 1])
+    np.testing.assert_allclose(gain, expect, rtol=3e-3)
