@@ -485,6 +485,9 @@ def test_the_fourth_final_run_as_the_docs_say():
     assert s["novel_by_effect"]["rate_locking"]["adequate"] == 8
     lock = [r for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking"]
     assert sum(r["detectable_oracle"] for r in lock) == 1
+    for eff, (lo, hi) in {"rate_locking": (0.03, 0.29), "back_stress": (0.25, 5.75), "mullins_damage": (0.49, 3.50)}.items():
+        m = [r["clean_misfit_over_noise"] for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == eff]
+        assert (round(min(m), 2), round(max(m), 2)) == (lo, hi), eff
     named = [r["seed"] for r in rows.values() if r["kind"] == "novel" and r["verdict"] == "missing_effect"]
     assert named == [90148] and rows[90148]["top_effect"] == "viscous_network"
     assert rows[90093]["verdict"] == "adequate"
