@@ -510,3 +510,14 @@ def test_the_fourth_final_run_as_the_docs_say():
         assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
 
 
+def test_the_quick_plan_as_the_docs_say():
+    """docs/diagnostics.md, the plans table: the quick plan (24 trials, never run by CI) at 4ac702d."""
+    generator, run = _runner()
+    res = RES / "quick"
+    rows = run.load_rows(res)
+    assert sorted(rows) == sorted(p[0] for p in generator.trial_plan("quick"))
+    assert {r["commit"][:7] for r in rows.values()} == {"4ac702d"}
+    s = run.summarise(list(rows.values()))
+    assert _kn(s["null_false_either"]) == (0, 12) and _kn(s["detectable_top1"]) == (5, 6)
+    assert _kn(s["novel_unexplained"]) == (2, 3)
+    assert round(json.loads((res / "summary.json").read_text())["wall_time_s"]) == 680
