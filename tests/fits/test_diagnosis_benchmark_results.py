@@ -9,6 +9,7 @@ import os
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -481,6 +482,8 @@ def test_the_fourth_final_run_as_the_docs_say():
     assert round(cv_of(rows[90189], "network_temperature"), 3) == 0.516
     assert [f"{rows[x]['remainder']['lof_p']:.1e}" for x in (90125, 90189)] == ["1.9e-08", "4.4e-04"]
     assert rows[90139]["top_effect"] == "pressure_dependent_flow" and round(rows[90139]["cv_error_ratio"], 2) == 0.67
+    mx = [r for r in rows.values() if r["kind"] == "alt" and r["detectable"] and r["hidden"][0][0] == "maxwell_network"]
+    assert (len(mx), sum(r["correct"] for r in mx)) == (3, 1)
     # novel effects
     assert s["novel_by_effect"]["rate_locking"]["adequate"] == 8
     lock = [r for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking"]
@@ -521,3 +524,35 @@ def test_the_quick_plan_as_the_docs_say():
     assert _kn(s["null_false_either"]) == (0, 12) and _kn(s["detectable_top1"]) == (5, 6)
     assert _kn(s["novel_unexplained"]) == (2, 3)
     assert round(json.loads((res / "summary.json").read_text())["wall_time_s"]) == 680
+
+
+def test_the_novel_supplement_as_the_docs_say():
+    """docs/diagnostics.md "The novel supplement": 12 trials of a rate-dependent network hardening at
+    cab74db with the fourth final run's method, its verdicts, why, and the size of the effect."""
+    generator, run = _runner()
+    import refsim
+    res = RES / "novel_supplement"
+    rows = run.load_rows(res)
+    assert sorted(rows) == [p[0] for p in generator.trial_plan("novel_supplement")] == list(range(95000, 95012))
+    assert {r["commit"][:7] for r in rows.values()} == {"cab74db"}
+    s = run.summarise(list(rows.values()))
+    assert s["novel_by_effect"] == {"rate_network_hardening": {"adequate": 8, "unexplained": 2, "missing_effect": 2,
+                                                               "insufficient_data": 0}}
+    named = {x: rows[x]["top_effect"] for x in rows if rows[x]["verdict"] == "missing_effect"}
+    assert named == {95001: "temperature_dependent_flow", 95009: "thermal_softening"}
+    assert [round(rows[x]["cv_error_ratio"], 2) for x in (95001, 95009)] == [0.57, 0.82]
+    assert [rows[x]["remainder"]["verdict"] for x in (95001, 95009)] == ["adequate", "adequate"]
+    assert [round(rows[x]["remainder"]["lof_p"], 2) for x in (95001, 95009)] == [0.71, 0.25]
+    assert sum(r["detectable"] for r in rows.values()) == 2 and sum(r["detectable_oracle"] for r in rows.values()) == 6
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (1, 6)
+    m = sorted(r["clean_misfit_over_noise"] for r in rows.values())
+    assert (round(m[0], 2), round(m[-1], 1), sum(round(x, 2) <= 1.24 for x in m)) == (0.07, 3.5, 10)
+    r7 = rows[95007]
+    assert r7["detectable"] and r7["verdict"] == "adequate" and round(r7["lof"]["p_value"], 2) == 0.19
+    assert min(x["p_adjusted"] for x in r7["ranking"]) == 1.0
+    assert round(json.loads((res / "summary.json").read_text())["wall_time_s"]) == 656
+    # the size quoted: n_h = 0.03 raises the Table 2 stress at 0.1 1/s by 1-10 % (strain 0.05-0.6)
+    x = np.array([0.05, 0.6])
+    base = refsim.simulate(refsim.RefMaterial({}), "compression", 0.1, x)[0]
+    hard = refsim.simulate(refsim.RefMaterial({}, {"rate_network_hardening": {"n_h": 0.03}}), "compression", 0.1, x)[0]
+    assert np.round(100 * (hard / base - 1)).tolist() == [1.0, 10.0]
