@@ -497,6 +497,12 @@ def test_the_fourth_final_run_as_the_docs_say():
     part = [r for r in rows.values() if r["kind"] == "novel" and r["partial_effect"]]
     assert {r["partial_effect"] for r in part} == {"second_flow_process"} and len(part) == 3
     assert [round(cv_of(r, "second_flow_process"), 2) for r in part] == [0.79, 0.81, 0.79]
+    # the likelihood-ratio form of the lack of fit (reported only) below 0.005 where the verdict is adequate
+    lr = {r["seed"]: float(f"{r['lof']['likelihood_ratio']['p_value']:.2g}") for r in rows.values()
+          if r["verdict"] == "adequate" and r["lof"]["likelihood_ratio"]["p_value"] < 0.005}
+    assert lr == {90073: 0.0028, 90093: 0.0017, 90128: 0.0038, 90168: 0.00064}
+    assert [rows[x]["kind"] for x in sorted(lr)] == ["null", "novel", "alt", "alt"]
+    assert rows[90168]["detectable"] and not rows[90128]["detectable"]
     # without the remainder rule (the partial explanation read as the first round's missing_effect)
     def without(r):
         return r["partial_effect"] is not None and r["partial_effect"] in generator.ALT.get(r["hidden"][0][0] if r["hidden"] else "", "-")
