@@ -556,6 +556,8 @@ def test_the_novel_supplement_as_the_docs_say():
     r7 = rows[95007]
     assert r7["detectable"] and r7["verdict"] == "adequate" and round(r7["lof"]["p_value"], 2) == 0.19
     assert min(x["p_adjusted"] for x in r7["ranking"]) == 1.0
+    assert r7["noise"]["scatter"] == 0 and round(r7["noise_found"]["scatter_percent"], 1) == 1.7
+    assert f"{r7['lof']['likelihood_ratio']['p_value']:.1e}" == "8.5e-05"
     assert round(json.loads((res / "summary.json").read_text())["wall_time_s"]) == 656
     # the size quoted: n_h = 0.03 raises the Table 2 stress at 0.1 1/s by 1-10 % (strain 0.05-0.6)
     x = np.array([0.05, 0.6])
