@@ -469,9 +469,17 @@ def test_the_fourth_final_run_as_the_docs_say():
     assert missed == [90020, 90125, 90139, 90149, 90168, 90189]
     assert all(rows[x]["verdict"] == "adequate" for x in (90020, 90149, 90168))
     assert [round(rows[x]["lof"]["p_value"], 3) for x in (90020, 90149)] == [0.020, 0.134]
-    scat = rows[90020]["noise_found"]["null_model"]["scatter_percent"], rows[90020]["noise_found"]["scatter_percent"]
-    assert rows[90020]["noise"]["scatter"] == 0 and 1.5 <= min(scat)
-    assert 1.5 <= rows[90149]["noise_found"]["scatter_percent"] <= 1.8
+    # the noise fitted under the baseline (it calibrates the lack of fit): scatter 3.2 % and 5.3 %
+    # (generated 0 and 2.8 %), against 1.1-1.6 % on the 61 nulls without scatter
+    assert rows[90020]["noise"]["scatter"] == 0 and round(rows[90149]["noise"]["scatter"], 3) == 0.028
+    assert [round(rows[x]["noise_found"]["null_model"]["scatter_percent"], 1) for x in (90020, 90149)] == [3.2, 5.3]
+    z = [r["noise_found"]["null_model"]["scatter_percent"] for r in rows.values()
+         if r["kind"] == "null" and r["noise"]["scatter"] == 0]
+    assert (len(z), round(min(z), 1), round(max(z), 1)) == (61, 1.1, 1.6)
+    best = min(rows[90168]["ranking"], key=lambda x: x["p_value"])
+    assert best["effect"] == "viscous_network"
+    assert round(next(x["p_value"] for x in rows[90168]["ranking"] if x["effect"] == "second_flow_process"), 2) == 0.23
+    assert [rows[90111]["verdict"], rows[90116]["verdict"]] == ["unexplained", "unexplained"]
     assert round(rows[90168]["clean_misfit_over_noise"], 1) == 3.3
     assert min(x["p_value"] for x in rows[90168]["ranking"]) == pytest.approx(0.144, abs=5e-4)
 
@@ -552,11 +560,15 @@ def test_the_novel_supplement_as_the_docs_say():
     assert sum(r["detectable"] for r in rows.values()) == 2 and sum(r["detectable_oracle"] for r in rows.values()) == 6
     assert _kn(s["oracle_detectable_novel_unexplained"]) == (1, 6)
     m = sorted(r["clean_misfit_over_noise"] for r in rows.values())
-    assert (round(m[0], 2), round(m[-1], 1), sum(round(x, 2) <= 1.24 for x in m)) == (0.07, 3.5, 10)
+    assert (round(m[0], 2), round(m[-1], 1), sum(x < 1.25 for x in m)) == (0.07, 3.5, 10)
     r7 = rows[95007]
     assert r7["detectable"] and r7["verdict"] == "adequate" and round(r7["lof"]["p_value"], 2) == 0.19
     assert min(x["p_adjusted"] for x in r7["ranking"]) == 1.0
-    assert r7["noise"]["scatter"] == 0 and round(r7["noise_found"]["scatter_percent"], 1) == 1.7
+    assert r7["noise"]["scatter"] == 0 and round(r7["noise_found"]["null_model"]["scatter_percent"], 1) == 2.4
+    assert rows[95010]["verdict"] == "unexplained" and not rows[95010]["detectable_oracle"]
+    assert round(rows[95010]["clean_misfit_over_noise"], 2) == 0.15 and rows[95011]["detectable_oracle"]
+    sfp = next(x for x in rows[95010]["ranking"] if x["effect"] == "second_flow_process")
+    assert sfp["p_refit"] < 0.005 and round(sfp["cv_error_ratio"], 2) == 1.00
     assert f"{r7['lof']['likelihood_ratio']['p_value']:.1e}" == "8.5e-05"
     assert round(json.loads((res / "summary.json").read_text())["wall_time_s"]) == 656
     # the size quoted: n_h = 0.03 raises the Table 2 stress at 0.1 1/s by 1-10 % (strain 0.05-0.6)
