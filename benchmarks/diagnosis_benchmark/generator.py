@@ -106,8 +106,10 @@ class Trial:
 
 # ------------------------------------------------------------------------------ hidden effects
 def _magnitude(rng, name):
+    """The hidden effect's parameters.  Every entry is drawn (the draws of the plans' trials depend on
+    it), so a new effect must be drawn after these and only for itself."""
     u = rng.uniform
-    return {
+    d = {
         "beta_rising": {"beta_inf": u(0.7, 1.0), "e_beta": u(0.02, 0.15)},
         "yield_rational": {"A_y": u(0.15, 0.5), "e_y": u(0.02, 0.08), "H_y": u(0.2, 1.0)},
         "arrhenius_flow": {"A_arr": u(0.6, 2.0)},
@@ -120,8 +122,11 @@ def _magnitude(rng, name):
         "mullins_damage": {"D_m": u(0.3, 0.7), "lam_d": u(0.1, 0.4)},
         "rate_locking": {"c_lock": u(0.1, 0.3)},
         "back_stress": {"H_b": u(5e6, 15e6), "A_b": u(5.0, 20.0)},
-        "rate_network_hardening": {"n_h": u(0.02, 0.06)},
-    }[name]
+    }
+    # drawn after the twelve above and only for it: every plan's trials stay those it was run with
+    if name in NOVEL_SUPPLEMENT:
+        d["rate_network_hardening"] = {"n_h": u(0.02, 0.06)}
+    return d[name]
 
 
 # ------------------------------------------------------------------------------ design

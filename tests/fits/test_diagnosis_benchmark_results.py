@@ -576,3 +576,17 @@ def test_the_novel_supplement_as_the_docs_say():
     base = refsim.simulate(refsim.RefMaterial({}), "compression", 0.1, x)[0]
     hard = refsim.simulate(refsim.RefMaterial({}, {"rate_network_hardening": {"n_h": 0.03}}), "compression", 0.1, x)[0]
     assert np.round(100 * (hard / base - 1)).tolist() == [1.0, 10.0]
+
+
+@pytest.mark.parametrize("plan,folder", [("final3", "final3"), ("final4", "final4"), ("quick", "quick"),
+                                         ("novel_supplement", "novel_supplement"), ("final", "")])
+def test_the_generator_still_draws_every_recorded_trial(plan, folder):
+    """The committed results stay reproducible: the generator at this commit draws, for every recorded
+    seed, the trial the run recorded (its one-line description: hidden effect and magnitudes, design,
+    noise).  Adding an effect to ``generator._magnitude`` once changed every later draw; this fails then."""
+    generator, run = _runner()
+    rows = run.load_rows(RES / folder if folder else RES)
+    specs = [p for p in generator.trial_plan(plan) if p[0] in rows]
+    assert len(specs) == len(rows) >= 12
+    wrong = [p[0] for p in specs if generator.draw_trial(*p).describe() != rows[p[0]]["describe"]]
+    assert wrong == []
