@@ -590,3 +590,32 @@ def test_the_generator_still_draws_every_recorded_trial(plan, folder):
     assert len(specs) == len(rows) >= 12
     wrong = [p[0] for p in specs if generator.draw_trial(*p).describe() != rows[p[0]]["describe"]]
     assert wrong == []
+
+
+def test_the_specimen_scatter_prior_check_as_the_docs_say():
+    """docs/diagnostics.md "The specimen-scatter prior": 18 trials of the fourth final run diagnosed
+    again with a tenth of the scatter prior, and two at the frozen prior as a check of the study."""
+    rows = [json.loads(x) for x in (RES / "scatter_dev" / "trials.jsonl").read_text().splitlines() if x.strip()]
+    low = {r["seed"]: r for r in rows if r["prior_percent"] == 0.25}
+    frozen = {r["seed"]: r for r in rows if r["prior_percent"] == 2.5}
+    assert len(low) == 18 and sorted(frozen) == [90020, 90069]
+    assert {r["commit"] for r in rows} == {"2a89c55"}
+    pa = {s: r for s, r in low.items() if r["kind"] == "alt"}
+    assert sorted(pa) == [90017, 90020, 90044, 90059, 90141, 90149]
+    assert low[90020]["verdict"] == "unexplained" and f"{low[90020]['lof_p']:.1e}" == "1.5e-12"
+    assert low[90149]["verdict"] == "adequate" and round(low[90149]["lof_p"], 3) == 0.023
+    assert {s: r["top_effect"] for s, r in pa.items() if r["verdict"] == "missing_effect"} == {90059: "yield_evolution"}
+    assert sum(r["verdict"] == "adequate" for s, r in pa.items() if s not in (90020, 90149)) == 3
+    nulls = {s: r for s, r in low.items() if r["kind"] == "null"}
+    assert len(nulls) == 12 and sum(r["generated_scatter"] > 0 for r in nulls.values()) == 6
+    assert all(r["hidden"] == [] for r in nulls.values())
+    false = {s: r["verdict"] for s, r in nulls.items() if r["verdict"] != "adequate"}
+    assert false == {90069: "missing_effect", 90073: "missing_effect"}
+    assert round(nulls[90069]["generated_scatter"], 3) == 0.028
+    # the frozen prior gives the fourth final run's verdicts again
+    final4 = {json.loads(x)["seed"]: json.loads(x) for x in (RES / "final4" / "trials.jsonl").read_text().splitlines()
+              if x.strip()}
+    for s_ in (90020, 90069):
+        assert frozen[s_]["verdict"] == final4[s_]["verdict"] == "adequate"
+    assert frozen[90020]["lof_p"] == pytest.approx(final4[90020]["lof"]["p_value"], rel=1e-6)
+    assert round(frozen[90020]["scatter_null_model_percent"], 2) == 3.16
