@@ -42,7 +42,7 @@ def _spec(seed: int):
     raise SystemExit(f"scatter_dev: seed {seed} is in none of the plans {', '.join(PLANS)}")
 
 
-def one(seed: int, prior: float) -> dict:
+def one(seed: int, prior: float, commit: str) -> dict:
     import generator as g
     from fits.diagnostics import diagnose
 
@@ -52,8 +52,6 @@ def one(seed: int, prior: float) -> dict:
     d = diagnose(g.make_testset(tr, noisy=True), g.baseline_params(tr), progress=None, suggest=False,
                  thresholds={"scatter_prior_percent": prior})
     st = d.steps[0] if d.steps else None
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                            cwd=HERE.parents[1]).stdout.strip()
     return {"seed": seed, "prior_percent": prior, "commit": commit, "kind": tr.kind,
             "hidden": [h for h, _ in tr.hidden], "expected": tr.expected, "generated_scatter": tr.noise["scatter"],
             "verdict": d.verdict, "top_effect": d.top_effect, "partial_effect": d.partial_effect,
@@ -75,9 +73,11 @@ def main(argv=None):
     if out.is_file():
         done = {(r["seed"], r["prior_percent"]) for r in map(json.loads, out.read_text().splitlines()) if r}
     todo = [s for s in a.seeds if (s, a.prior) not in done]
-    print(f"{len(todo)} of {len(a.seeds)} seeds to run at scatter prior {a.prior} %", flush=True)
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=HERE.parents[1]).stdout.strip()
+    print(f"{len(todo)} of {len(a.seeds)} seeds to run at scatter prior {a.prior} % (commit {commit})", flush=True)
     for k, s in enumerate(todo):
-        r = one(s, a.prior)
+        r = one(s, a.prior, commit)
         with out.open("a") as f:
             f.write(json.dumps(r) + "\n")
         print(f"[{k + 1}/{len(todo)}] {s} {r['kind']} {r['hidden']}: {r['verdict']} {r['top_effect'] or ''} "

@@ -131,8 +131,9 @@ def with_remainder(first: dict, second: dict, cv_ratio: float, th: dict) -> dict
     if second["verdict"] != "unexplained" or cv_ratio <= th["remainder_cv_ratio"]:
         return out
     x = first["top_effect"]
-    rest = "; ".join(second.get("reasons", []))
-    out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[], reasons=second.get("reasons", []),
+    reasons = second.get("reasons", [])
+    rest = "; ".join(reasons)
+    out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[], reasons=reasons,
                evidence=(f"significant misfit that no catalogue effect explains: {x} explains part of it (confirmed; "
                          f"held-out error {cv_ratio:.2f} x the baseline's, more than {th['remainder_cv_ratio']:g} x), and "
                          f"with {x} added the misfit is still significant ({rest}). First round: {first['evidence']}"))

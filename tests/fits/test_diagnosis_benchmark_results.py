@@ -30,6 +30,11 @@ def _runner():
     return generator, run
 
 
+def _ranked(row: dict, effect: str) -> dict:
+    """A trial record's ranking entry of ``effect`` (its score, refit p and held-out ratio)."""
+    return next(x for x in row["ranking"] if x["effect"] == effect)
+
+
 @pytest.fixture(scope="module")
 def summary():
     generator, run = _runner()
@@ -440,7 +445,7 @@ def test_the_fourth_final_run_as_the_docs_say():
     assert sorted(rows) == sorted(p[0] for p in plan)                       # 206 trials, none missing
     from collections import Counter
     assert Counter(r["commit"][:7] for r in rows.values()) == {"3f39c4e": 116, "91316fc": 11, "5df57f7": 79}
-    first = [json.loads(x) for x in (res / "trials.jsonl").read_text().splitlines() if x.strip()][:127]
+    first = list(rows.values())[:127]                                        # file order: the first 127 run
     f = run.summarise(first)
     assert _kn(f["null_false_either"]) == (2, 75) and _kn(f["detectable_top1"]) == (11, 13)
     assert _kn(f["novel_unexplained"]) == (7, 14) and round(f["median_cv_error_ratio_confirmed"], 3) == 0.301
@@ -478,16 +483,13 @@ def test_the_fourth_final_run_as_the_docs_say():
     assert (len(z), round(min(z), 1), round(max(z), 1)) == (61, 1.1, 1.6)
     best = min(rows[90168]["ranking"], key=lambda x: x["p_value"])
     assert best["effect"] == "viscous_network"
-    assert round(next(x["p_value"] for x in rows[90168]["ranking"] if x["effect"] == "second_flow_process"), 2) == 0.23
+    assert round(_ranked(rows[90168], "second_flow_process")["p_value"], 2) == 0.23
     assert [rows[90111]["verdict"], rows[90116]["verdict"]] == ["unexplained", "unexplained"]
     assert round(rows[90168]["clean_misfit_over_noise"], 1) == 3.3
     assert min(x["p_value"] for x in rows[90168]["ranking"]) == pytest.approx(0.144, abs=5e-4)
-
-    def cv_of(r, e):
-        return next(x["cv_error_ratio"] for x in r["ranking"] if x["effect"] == e)
-    assert rows[90125]["partial_effect"] == "viscous_network" and round(cv_of(rows[90125], "viscous_network"), 2) == 0.88
+    assert rows[90125]["partial_effect"] == "viscous_network" and round(_ranked(rows[90125], "viscous_network")["cv_error_ratio"], 2) == 0.88
     assert rows[90189]["partial_effect"] == "network_temperature"
-    assert round(cv_of(rows[90189], "network_temperature"), 3) == 0.516
+    assert round(_ranked(rows[90189], "network_temperature")["cv_error_ratio"], 3) == 0.516
     assert [f"{rows[x]['remainder']['lof_p']:.1e}" for x in (90125, 90189)] == ["1.9e-08", "4.4e-04"]
     assert rows[90139]["top_effect"] == "pressure_dependent_flow" and round(rows[90139]["cv_error_ratio"], 2) == 0.67
     mx = [r for r in rows.values() if r["kind"] == "alt" and r["detectable"] and r["hidden"][0][0] == "maxwell_network"]
@@ -504,7 +506,7 @@ def test_the_fourth_final_run_as_the_docs_say():
     assert rows[90093]["verdict"] == "adequate"
     part = [r for r in rows.values() if r["kind"] == "novel" and r["partial_effect"]]
     assert {r["partial_effect"] for r in part} == {"second_flow_process"} and len(part) == 3
-    assert [round(cv_of(r, "second_flow_process"), 2) for r in part] == [0.79, 0.81, 0.79]
+    assert [round(_ranked(r, "second_flow_process")["cv_error_ratio"], 2) for r in part] == [0.79, 0.81, 0.79]
     # the likelihood-ratio form of the lack of fit (reported only) below 0.005 where the verdict is adequate
     lr = {r["seed"]: float(f"{r['lof']['likelihood_ratio']['p_value']:.2g}") for r in rows.values()
           if r["verdict"] == "adequate" and r["lof"]["likelihood_ratio"]["p_value"] < 0.005}
@@ -567,7 +569,7 @@ def test_the_novel_supplement_as_the_docs_say():
     assert r7["noise"]["scatter"] == 0 and round(r7["noise_found"]["null_model"]["scatter_percent"], 1) == 2.4
     assert rows[95010]["verdict"] == "unexplained" and not rows[95010]["detectable_oracle"]
     assert round(rows[95010]["clean_misfit_over_noise"], 2) == 0.15 and rows[95011]["detectable_oracle"]
-    sfp = next(x for x in rows[95010]["ranking"] if x["effect"] == "second_flow_process")
+    sfp = _ranked(rows[95010], "second_flow_process")
     assert sfp["p_refit"] < 0.005 and round(sfp["cv_error_ratio"], 2) == 1.00
     assert f"{r7['lof']['likelihood_ratio']['p_value']:.1e}" == "8.5e-05"
     assert round(json.loads((res / "summary.json").read_text())["wall_time_s"]) == 656
@@ -613,8 +615,7 @@ def test_the_specimen_scatter_prior_check_as_the_docs_say():
     assert false == {90069: "missing_effect", 90073: "missing_effect"}
     assert round(nulls[90069]["generated_scatter"], 3) == 0.028
     # the frozen prior gives the fourth final run's verdicts again
-    final4 = {json.loads(x)["seed"]: json.loads(x) for x in (RES / "final4" / "trials.jsonl").read_text().splitlines()
-              if x.strip()}
+    final4 = _runner()[1].load_rows(RES / "final4")
     for s_ in (90020, 90069):
         assert frozen[s_]["verdict"] == final4[s_]["verdict"] == "adequate"
     assert frozen[90020]["lof_p"] == pytest.approx(final4[90020]["lof"]["p_value"], rel=1e-6)
