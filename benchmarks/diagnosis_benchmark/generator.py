@@ -373,12 +373,14 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     ``final4``: the final3 plan on seeds 90000+, for the rules of the remainder round (frozen before it
     was run, docs/diagnostics.md).  ``novel_supplement``: 12 trials of the novel effect
     ``rate_network_hardening`` (seeds 95000+), the same method and thresholds as ``final4``: the
-    fourth final run's rate locking was invisible at its drawn magnitudes (docs/diagnostics.md)."""
+    fourth final run's rate locking was invisible at its drawn magnitudes (docs/diagnostics.md).
+    ``final5``: the final3 plan on seeds 100000+, for the remainder rule on the excess of the lack of
+    fit (``remainder_excess_ratio``; frozen before it was run, docs/diagnostics.md)."""
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which in ("final3", "final4"):
+    if which in ("final3", "final4", "final5"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
-        seed0 = {"final3": 80000, "final4": 90000}[which]
+        seed0 = {"final3": 80000, "final4": 90000, "final5": 100000}[which]
     elif which in ("final", "final_run1", "final2"):
         specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final": 60000, "final_run1": 50000, "final2": 70000}[which]

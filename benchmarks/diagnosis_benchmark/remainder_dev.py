@@ -2,11 +2,11 @@
 
     python benchmarks/diagnosis_benchmark/remainder_dev.py --out FILE.jsonl SEED [SEED ...]
 
-Per seed (of the plans final2, final3 or dev): the trial's noisy test set and baseline
+Per seed (of the plans final2, final3, final4 or dev): the trial's noisy test set and baseline
 (``generator``), then ``fits.diagnostics.diagnose(..., auto=True)``: the greedy forward selection
 that adds the top confirmed effect and ranks the catalogue again on the model with it (at most
 ``auto_max_steps`` rounds).  One JSON line per seed with every round's verdict, top effect and
-lack-of-fit p.  The question it answers (docs/diagnostics.md, "The remainder after the top
+lack-of-fit p and statistic (T, df).  The question it answers (docs/diagnostics.md, "The remainder after the top
 effect"): when the first round names an effect, is the second round on the model with it
 ``adequate`` (the effect explains the misfit), ``missing_effect`` (a second effect) or
 ``unexplained`` (a remainder no catalogue effect explains), for alternative forms of catalogue
@@ -39,9 +39,10 @@ def one(spec) -> dict:
     tr = g.draw_trial(seed, kind, effect)
     d = diagnose(g.make_testset(tr, noisy=True), g.baseline_params(tr), auto=True, progress=None, suggest=False)
     rounds = [{"model": st.model.name, "verdict": st.verdict["verdict"], "top_effect": st.verdict.get("top_effect"),
-               "lof_p": st.lof.get("p_value"),
+               "lof_p": st.lof.get("p_value"), "lof_T": st.lof.get("T"), "lof_df": st.lof.get("df"),
                "cv_error_ratio": st.confirmations.get(st.verdict.get("top_effect"), {}).get("cv_error_ratio"),
-               "confirmed": st.verdict.get("confirmed"), "evidence": st.verdict.get("evidence")} for st in d.steps]
+               "confirmed": st.verdict.get("confirmed"), "evidence": st.verdict.get("evidence")}
+              for st in d.steps + ([d.remainder] if d.remainder is not None and d.remainder not in d.steps else [])]
     import subprocess
 
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -58,10 +59,10 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("seeds", nargs="+", type=int)
     a = ap.parse_args(argv)
-    plans = {s: (s, k, e) for name in ("final2", "final3", "dev") for s, k, e in g.trial_plan(name)}
+    plans = {s: (s, k, e) for name in ("final2", "final3", "final4", "dev") for s, k, e in g.trial_plan(name)}
     unknown = [s for s in a.seeds if s not in plans]
     if unknown:
-        sys.exit(f"remainder_dev: seed(s) {unknown} are in none of the plans final2, final3, dev")
+        sys.exit(f"remainder_dev: seed(s) {unknown} are in none of the plans final2, final3, final4, dev")
     out = Path(a.out)
     done = {json.loads(x)["seed"] for x in out.read_text().splitlines() if x.strip()} if out.exists() else set()
     for seed in a.seeds:

@@ -229,7 +229,9 @@ def run_trial(spec):
         "evidence": d.to_dict().get("evidence"),
         "partial_effect": d.partial_effect,
         "remainder": ({k: st.verdict["remainder"].get(k) for k in ("verdict", "top_effect")}
-                      | {"lof_p": d.remainder.lof.get("p_value")} if st and d.remainder is not None else None),
+                      | {"lof_p": d.remainder.lof.get("p_value"), "lof_T": d.remainder.lof.get("T"),
+                         "lof_df": d.remainder.lof.get("df"), "excess_left": st.verdict["remainder"].get("excess_left")}
+                      if st and d.remainder is not None else None),
         "noise_found": st.noise if st else None, "findings": st.findings if st else [],
         "insufficient": d.insufficient,
         "ranking": [{"effect": s.effect, "p_value": s.p_value, "p_bootstrap": s.p_bootstrap, "p_chi2": s.p_chi2,
@@ -402,7 +404,7 @@ def main(argv=None):
     import generator as g
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--plan", choices=("final", "final2", "final3", "final4", "final_run1", "dev", "quick",
+    ap.add_argument("--plan", choices=("final", "final2", "final3", "final4", "final5", "final_run1", "dev", "quick",
                                            "novel_supplement"), default="final")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None)

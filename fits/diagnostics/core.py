@@ -529,8 +529,9 @@ def diagnose(testset, params: MaterialParameters, free=None, add=(), auto: bool 
 def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates, notes) -> Step | None:
     """Is the misfit explained?  When the first round names an effect, the catalogue is ranked again on
     the model with it (a second ``_round``) and the verdict becomes ``verdict.with_remainder``'s:
-    an effect that leaves a significant misfit no catalogue effect explains, and removed less than
-    ``remainder_cv_ratio`` of the held-out error, is only a partial explanation (``unexplained``).
+    an effect that leaves a significant misfit no catalogue effect explains, and more than
+    ``remainder_excess_ratio`` of the first round's misfit beyond the noise (``verdict.excess_left``),
+    is only a partial explanation (``unexplained``).
     Returns that round (None when nothing was named or it cannot be computed, which ``notes`` says)."""
     v = first.verdict
     if v["verdict"] != "missing_effect":
@@ -544,5 +545,5 @@ def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates,
         notes.append(f"the round on the model with {eff} could not be computed ({exc}): whether a misfit "
                      "remains after adding it is not known")
         return None
-    first.verdict = with_remainder(v, st.verdict, first.confirmations[eff]["cv_error_ratio"], th)
+    first.verdict = with_remainder(v, st.verdict, first.lof, st.lof, first.confirmations[eff]["cv_error_ratio"], th)
     return st

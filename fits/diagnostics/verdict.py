@@ -4,11 +4,12 @@ ranking, the confirmation refits and the lack-of-fit test, with the thresholds f
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["load_thresholds", "decide", "with_remainder", "THRESHOLDS_FILE", "VERDICTS"]
+__all__ = ["load_thresholds", "decide", "with_remainder", "excess_left", "THRESHOLDS_FILE", "VERDICTS"]
 
 VERDICTS = ("missing_effect", "adequate", "unexplained", "insufficient_data")
 
@@ -110,31 +111,58 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     return out
 
 
-def with_remainder(first: dict, second: dict, cv_ratio: float, th: dict) -> dict:
+def excess_left(first_lof: dict, second_lof: dict) -> float:
+    """The share of the first round's misfit beyond the noise that remains once its top effect X is added:
+
+        excess_left = max(T_2 - df_2, 0) / (T_1 - df_1)                                         (V1)
+
+    T_1, df_1 the lack-of-fit statistic and its degrees of freedom on the baseline (``ranking.py``,
+    T_lof = ||Pi_A e0||^2, whitened by the noise found under it), T_2, df_2 the same on the model with
+    X (its own noise).  Under the noise T ~ chi2(df), so T - df estimates the noncentrality: the misfit
+    in units of the noise.  Infinite when the first round shows no excess (T_1 <= df_1: X was named on
+    its score alone, and nothing says it explains a misfit that the second round finds)."""
+    e1 = float(first_lof.get("T", 0.0)) - float(first_lof.get("df", 0))
+    if not e1 > 0:
+        return math.inf
+    return max(float(second_lof.get("T", 0.0)) - float(second_lof.get("df", 0)), 0.0) / e1
+
+
+def with_remainder(first: dict, second: dict, first_lof: dict, second_lof: dict, cv_ratio: float, th: dict) -> dict:
     """The verdict of the first round once its top effect X has been added: ``second`` is the round on
-    the model with X (the catalogue ranked again, ``core.diagnose``), ``cv_ratio`` X's held-out error
-    ratio.
+    the model with X (the catalogue ranked again, ``core.diagnose``), ``first_lof`` / ``second_lof``
+    the two rounds' lack-of-fit results, ``cv_ratio`` X's held-out error ratio (reported).
 
     A named effect must explain the misfit.  X stays the answer (``missing_effect``) when the round
     on the model with it reads ``adequate`` (nothing left), ``missing_effect`` (a second catalogue
-    effect, reported as the remainder), or ``unexplained`` while X removed most of the held-out
-    error (``cv_ratio`` <= ``remainder_cv_ratio``; the remainder is reported beside it).  When a
-    significant misfit that no catalogue effect explains remains *and* X removed less than that,
-    the verdict is ``unexplained`` and X is reported as a partial explanation (``partial_effect``):
-    on the third final run effects outside the catalogue (a back stress, Mullins damage) were named
-    as a catalogue effect that lowered the held-out error by 12-16 % only, while a significant
-    misfit remained.
+    effect, reported as the remainder), or ``unexplained`` while X removed most of the misfit
+    (``excess_left`` (V1) <= ``remainder_excess_ratio``; the remainder is reported beside it: a
+    catalogue effect in another functional form than the data's leaves a significant remainder of
+    the form's difference).  When a significant misfit that no catalogue effect explains remains
+    *and* most of it is still there, the verdict is ``unexplained`` and X is reported as a partial
+    explanation (``partial_effect``): on the third final run effects outside the catalogue (a back
+    stress, Mullins damage) were named as a catalogue effect that lowered the held-out error by
+    12-16 % only, while a significant misfit remained.
+
+    The figure was the held-out error ratio (``remainder_cv_ratio`` = 0.5) in the fourth final run;
+    the held-out error holds the noise as well as the misfit, and on that run the rule made two
+    right names partial (an exponential network temperature: held-out 0.52, excess left 0.09; an
+    Eyring process with a rational yield evolution, named by the latter: 0.67, 0.18) while the novel effects it caught left
+    0.58-0.94 of their excess (``remainder_dev.py`` on final4; docs/diagnostics.md).
     """
     out = dict(first)
+    left = excess_left(first_lof, second_lof)
     out["remainder"] = {"model": f"+{first['top_effect']}", "verdict": second["verdict"],
-                        "top_effect": second.get("top_effect"), "evidence": second.get("evidence", "")}
-    if second["verdict"] != "unexplained" or cv_ratio <= th["remainder_cv_ratio"]:
+                        "top_effect": second.get("top_effect"), "evidence": second.get("evidence", ""),
+                        "excess_left": None if math.isinf(left) else left}   # None: no excess in the first round
+    if second["verdict"] != "unexplained" or left <= th["remainder_excess_ratio"]:
         return out
     x = first["top_effect"]
     reasons = second.get("reasons", [])
     rest = "; ".join(reasons)
+    share = ("the first round's lack of fit showed no excess over the noise" if math.isinf(left) else f"{100 * left:.0f} % of it remains")
     out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[], reasons=reasons,
                evidence=(f"significant misfit that no catalogue effect explains: {x} explains part of it (confirmed; "
-                         f"held-out error {cv_ratio:.2f} x the baseline's, more than {th['remainder_cv_ratio']:g} x), and "
-                         f"with {x} added the misfit is still significant ({rest}). First round: {first['evidence']}"))
+                         f"held-out error {cv_ratio:.2f} x the baseline's), and with {x} added the misfit is still "
+                         f"significant ({rest}) and {share} (more than {th['remainder_excess_ratio']:g} of the "
+                         f"lack-of-fit statistic's excess over its degrees of freedom). First round: {first['evidence']}"))
     return out

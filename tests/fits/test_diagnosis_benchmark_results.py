@@ -410,7 +410,7 @@ def test_the_remainder_round_development_study_as_the_docs_say():
     assert kept == [80041, 80104]
     assert f3[80041]["cv_error_ratio"] == pytest.approx(0.48, abs=5e-3) and f3[80104]["cv_error_ratio"] < 0.08
     # the third final run read with the rule (a development figure: the rule was chosen on these trials)
-    th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())["remainder_cv_ratio"]
+    th = 0.5   # remainder_cv_ratio, the rule's figure for the fourth final run (now remainder_excess_ratio)
     rows = []
     for x, t in f3.items():
         t = dict(t)

@@ -79,24 +79,43 @@ LEFT = {"verdict": "unexplained", "top_effect": None, "reasons": ["lack-of-fit t
         "evidence": "significant misfit that no catalogue effect explains: lack-of-fit test p = 1e-6"}
 
 
-@pytest.mark.parametrize("second,cv,verdict", [
-    ({"verdict": "adequate", "top_effect": None, "evidence": ""}, 0.88, "missing_effect"),
-    ({"verdict": "missing_effect", "top_effect": "y", "evidence": ""}, 0.88, "missing_effect"),
-    (LEFT, 0.3, "missing_effect"),
-    (LEFT, 0.5, "missing_effect"),
-    (LEFT, 0.51, "unexplained"),
-    (LEFT, 0.88, "unexplained"),
-], ids=["nothing left", "a second effect", "most removed", "at the ratio", "just above", "little removed"])
-def test_a_named_effect_must_explain_the_misfit(second, cv, verdict):
+LOF1 = {"T": 112.0, "df": 12}   #: the first round's lack of fit: an excess of 100 over its 12 degrees of freedom
+
+
+@pytest.mark.parametrize("second,T2,verdict,left", [
+    ({"verdict": "adequate", "top_effect": None, "evidence": ""}, 99.0, "missing_effect", 0.87),
+    ({"verdict": "missing_effect", "top_effect": "y", "evidence": ""}, 99.0, "missing_effect", 0.87),
+    (LEFT, 30.0, "missing_effect", 0.18),
+    (LEFT, 62.0, "missing_effect", 0.5),
+    (LEFT, 63.0, "unexplained", 0.51),
+    (LEFT, 99.0, "unexplained", 0.87),
+    (LEFT, 5.0, "missing_effect", 0.0),
+], ids=["nothing left", "a second effect", "most removed", "at the ratio", "just above", "little removed",
+        "below its df"])
+def test_a_named_effect_must_explain_the_misfit(second, T2, verdict, left):
     from fits.diagnostics.verdict import with_remainder
 
-    v = with_remainder(FIRST, second, cv, TH)
+    v = with_remainder(FIRST, second, LOF1, {"T": T2, "df": 12}, 0.42, TH)
     assert v["verdict"] == verdict
     assert v["remainder"]["verdict"] == second["verdict"] and v["remainder"]["model"] == "+x"
+    assert v["remainder"]["excess_left"] == pytest.approx(left, abs=1e-12)
     if verdict == "unexplained":
         assert v["top_effect"] is None and v["partial_effect"] == "x"
         assert "x explains part of it" in v["evidence"] and "lack-of-fit test p = 1e-6" in v["evidence"]
+        assert f"{100 * left:.0f} % of it remains" in v["evidence"] and "held-out error 0.42 x" in v["evidence"]
         assert "First round: score test p = 1e-9" in v["evidence"] and v["reasons"] == LEFT["reasons"]
     else:
         assert v["top_effect"] == "x" and "partial_effect" not in v
     assert FIRST["verdict"] == "missing_effect"   # the first round's verdict is not changed in place
+
+
+def test_an_effect_named_without_a_first_round_excess_is_partial_when_a_misfit_appears():
+    """(V1) is infinite when the first round's lack-of-fit statistic is at or below its degrees of
+    freedom: nothing says the named effect explains the misfit the second round finds."""
+    from fits.diagnostics.verdict import excess_left, with_remainder
+
+    assert excess_left({"T": 10.0, "df": 12}, {"T": 40.0, "df": 12}) == float("inf")
+    assert excess_left({"T": 52.0, "df": 12}, {"T": 22.0, "df": 12}) == pytest.approx(0.25)
+    v = with_remainder(FIRST, LEFT, {"T": 10.0, "df": 12}, {"T": 40.0, "df": 12}, 0.3, TH)
+    assert v["verdict"] == "unexplained" and v["remainder"]["excess_left"] is None
+    assert "showed no excess over the noise" in v["evidence"]
