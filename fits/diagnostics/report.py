@@ -27,7 +27,10 @@ def markdown(d: dict, figures: list[str]) -> str:
     if rm:
         L += [f"On the model with {rm['model'].lstrip('+')} added, the catalogue ranked again reads `{rm['verdict']}`"
               + (f" (next: **{rm['top_effect']}**)" if rm.get("top_effect") else "")
-              + f": {rm.get('evidence', '')}", ""]
+              + f": {rm.get('evidence', '')}"
+              + (f" ({100 * rm['excess_left']:.0f} % of the first round's misfit beyond the noise remains: "
+                 "the lack-of-fit statistic's excess over its degrees of freedom, docs/diagnostics.md (V1))"
+                 if rm.get("excess_left") is not None else ""), ""]
     if d.get("insufficient_data"):
         L += ["## Why these data cannot be judged", ""] + [f"- {r}" for r in d["insufficient_data"]] + [""]
         if d.get("notes"):

@@ -620,3 +620,41 @@ def test_the_specimen_scatter_prior_check_as_the_docs_say():
         assert frozen[s_]["verdict"] == final4[s_]["verdict"] == "adequate"
     assert frozen[90020]["lof_p"] == pytest.approx(final4[90020]["lof"]["p_value"], rel=1e-6)
     assert round(frozen[90020]["scatter_null_model_percent"], 2) == 3.16
+
+
+def test_the_excess_rule_development_study_as_the_docs_say():
+    """docs/diagnostics.md "The remainder rule on the lack of fit's excess": the 12 fourth-final-run
+    trials whose second round read ``unexplained``, rerun by ``remainder_dev.py``; the first round
+    repeats the run's verdict, the excess left (V1, computed here from the recorded statistics) and
+    the fourth final run read with (V1) at 0.5 (a development figure)."""
+    _generator, run = _runner()
+    f4 = run.load_rows(RES / "final4")
+    rem = {r["seed"]: r for r in map(json.loads, (RES / "remainder_dev" / "final4_excess.jsonl").read_text().splitlines())}
+    studied = sorted(x for x, r in f4.items() if r["remainder"] and r["remainder"]["verdict"] == "unexplained")
+    assert sorted(rem) == studied and len(studied) == 12
+    left = {}
+    for x, r in rem.items():
+        first, second = r["rounds"][0], r["rounds"][1]
+        assert first["verdict"] == f4[x]["verdict"] and first["top_effect"] == f4[x]["top_effect"]
+        assert r["commit"] == "efd8364"
+        left[x] = max(second["lof_T"] - second["lof_df"], 0.0) / (first["lof_T"] - first["lof_df"])
+    expected = {90010: 0.07, 90041: 0.05, 90189: 0.09, 90125: 0.78, 90006: 0.40, 90096: 0.14, 90195: 0.18,
+                90011: 0.58, 90095: 0.94, 90144: 0.90, 90148: 0.15, 90111: 1.03}
+    assert {x: round(v, 2) for x, v in left.items()} == expected
+    partial4 = {x for x in studied if f4[x]["partial_effect"]}
+    assert partial4 == {90189, 90125, 90195, 90011, 90095, 90144, 90111}
+    assert _ranked(f4[90189], "network_temperature")["cv_error_ratio"] == pytest.approx(0.516, abs=5e-4)
+    assert _ranked(f4[90195], "yield_evolution")["cv_error_ratio"] == pytest.approx(0.67, abs=5e-3)
+    assert f4[90148]["top_effect"] == "viscous_network" and f4[90148]["kind"] == "novel"
+    # the fourth final run read with (V1) at 0.5
+    rows = []
+    for x, t in f4.items():
+        t = dict(t)
+        if x in partial4 and left[x] <= 0.5:
+            t.update(verdict="missing_effect", top_effect=t["partial_effect"], partial_effect=None)
+            t["correct"] = t["kind"] in ("alt", "two") and t["top_effect"] in t["expected"]
+        rows.append(t)
+    s = run.summarise(rows)
+    assert _kn(s["detectable_top1"]) == (17, 22) and _kn(s["two_top_in_hidden"]) == (7, 8)
+    assert _kn(s["null_false_either"]) == (2, 120)
+    assert _kn(s["novel_unexplained"]) == (14, 24) and _kn(s["novel_wrong_name"]) == (1, 24)

@@ -95,7 +95,11 @@ def test_missing_effect_verdict(missing, tmp_path):
     # the misfit is explained: on the model with pressure dependence nothing is left
     assert d["remainder"]["model"] == "+pressure_dependent_flow" and d["remainder"]["verdict"] == "adequate"
     assert d["partial_effect"] is None and d["remainder"]["lack_of_fit_p"] > 5e-3
-    assert "ranked again reads `adequate`" in (out / "report.md").read_text()
+    rep = (out / "report.md").read_text()
+    assert "ranked again reads `adequate`" in rep
+    # (V1): the excess of the lack of fit left on the model with the effect, quoted in the report
+    assert 0.0 <= d["remainder"]["excess_left"] < 0.5
+    assert f"{100 * d['remainder']['excess_left']:.0f} % of the first round's misfit beyond the noise remains" in rep
     assert {"effect", "p_value", "cv_error_ratio"} <= set(d["ranking"][0])
     assert {"model", "train_nmad", "cv_nmad", "n_params"} <= set(d["waterfall"][0])
     for f in ("report.md", "atlas_curves.png", "atlas_features.png", "atlas_heatmap.png", "waterfall.png"):
