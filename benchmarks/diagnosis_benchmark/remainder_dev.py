@@ -14,10 +14,7 @@ effects against effects outside the catalogue?  Seeds already in FILE are skippe
 """
 from __future__ import annotations
 
-import os
-
-for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_v, "1")
+import one_thread  # noqa: F401 - first, before numpy: one BLAS/numba thread per process
 
 import argparse  # noqa: E402
 import json  # noqa: E402

@@ -24,10 +24,7 @@ confined to the start of Hopkinson records, not counted).
 """
 from __future__ import annotations
 
-import os
-
-for _v in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_v, "1")   # small dense matrices: one thread each (2 shared cores)
+import one_thread  # noqa: F401 - first, before numpy: one BLAS/numba thread per process
 
 import argparse  # noqa: E402
 import json  # noqa: E402
