@@ -144,10 +144,11 @@ def with_remainder(first: dict, second: dict, first_lof: dict, second_lof: dict,
     12-16 % only, while a significant misfit remained.
 
     The figure was the held-out error ratio (``remainder_cv_ratio`` = 0.5) in the fourth final run;
-    the held-out error holds the noise as well as the misfit, and on that run the rule made two
-    right names partial (an exponential network temperature: held-out 0.52, excess left 0.09; an
-    Eyring process with a rational yield evolution, named by the latter: 0.67, 0.18) while the novel effects it caught left
-    0.58-0.94 of their excess (``remainder_dev.py`` on final4; docs/diagnostics.md).
+    the held-out error holds the noise as well as the misfit, and on that run the rule made three
+    right names partial, two of which had removed most of the misfit (an exponential network
+    temperature: held-out 0.52, excess left 0.09; an Eyring process with a rational yield evolution,
+    named by the latter: 0.67, 0.18), while the novel effects it caught left 0.58-0.94 of their
+    excess (``remainder_dev.py`` on final4; docs/diagnostics.md).
     """
     out = dict(first)
     left = excess_left(first_lof, second_lof)
@@ -159,10 +160,11 @@ def with_remainder(first: dict, second: dict, first_lof: dict, second_lof: dict,
     x = first["top_effect"]
     reasons = second.get("reasons", [])
     rest = "; ".join(reasons)
-    share = ("the first round's lack of fit showed no excess over the noise" if math.isinf(left) else f"{100 * left:.0f} % of it remains")
+    share = ("the first round's lack of fit showed no excess over the noise for it to explain" if math.isinf(left)
+             else f"{100 * left:.0f} % of it remains (more than {th['remainder_excess_ratio']:g} of the first "
+                  "round's lack-of-fit excess over its degrees of freedom)")
     out.update(verdict="unexplained", top_effect=None, partial_effect=x, ambiguous_with=[], reasons=reasons,
                evidence=(f"significant misfit that no catalogue effect explains: {x} explains part of it (confirmed; "
                          f"held-out error {cv_ratio:.2f} x the baseline's), and with {x} added the misfit is still "
-                         f"significant ({rest}) and {share} (more than {th['remainder_excess_ratio']:g} of the "
-                         f"lack-of-fit statistic's excess over its degrees of freedom). First round: {first['evidence']}"))
+                         f"significant ({rest}) and {share}. First round: {first['evidence']}"))
     return out
