@@ -658,3 +658,103 @@ def test_the_excess_rule_development_study_as_the_docs_say():
     assert _kn(s["detectable_top1"]) == (17, 22) and _kn(s["two_top_in_hidden"]) == (7, 8)
     assert _kn(s["null_false_either"]) == (2, 120)
     assert _kn(s["novel_unexplained"]) == (14, 24) and _kn(s["novel_wrong_name"]) == (1, 24)
+
+
+def test_the_fifth_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The fifth final run": all 206 trials at 1f20ead, the table, what (V1) did,
+    the false nulls, the five detectable misses and the novel effects."""
+    generator, run = _runner()
+    res = RES / "final5"
+    rows = run.load_rows(res)
+    plan = generator.trial_plan("final5")
+    assert sorted(rows) == sorted(p[0] for p in plan)
+    assert {r["commit"][:7] for r in rows.values()} == {"1f20ead"}
+    s = run.summarise([rows[p[0]] for p in plan])
+    assert _kn(s["null_false_missing_effect"]) == (2, 120) and _kn(s["null_false_unexplained"]) == (4, 120)
+    assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.019, 0.106]
+    assert _kn(s["detectable_top1"]) == (18, 23) and _kn(s["detectable_wrong_name"]) == (0, 23)
+    assert [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.563, 0.925]
+    assert _kn(s["novel_unexplained"]) == (14, 24) and _kn(s["novel_wrong_name"]) == (0, 24)
+    assert round(s["novel_wrong_name"]["ci95"][1], 3) == 0.142
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (14, 16) and _kn(s["novel_detectable_unexplained"]) == (6, 6)
+    assert _kn(s["two_top_in_hidden"]) == (4, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.421, abs=5e-4) and s["n_confirmed"] == 30
+    assert round(s["trial_time_s"]["median"]) == 42 and round(s["trial_time_s"]["median_diagnose"]) == 34
+    on_file = json.loads((res / "summary.json").read_text())
+    assert round(on_file["wall_time_s"]) == 6599 and on_file["n_trials"] == 206
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
+    # (V1): the ten trials with an unexplained second round
+    rem = {x: r for x, r in rows.items() if r["remainder"] and r["remainder"]["verdict"] == "unexplained"}
+    kept = {x: round(r["remainder"]["excess_left"], 2) for x, r in rem.items() if r["verdict"] == "missing_effect"}
+    part = {x: round(r["remainder"]["excess_left"], 2) for x, r in rem.items() if r["partial_effect"]}
+    assert kept == {100042: 0.06, 100047: 0.10, 100076: 0.02, 100137: 0.48, 100139: 0.16, 100177: 0.16}
+    assert all(rows[x]["correct"] for x in kept) and not rows[100137]["detectable"]
+    assert part == {100011: 0.89, 100095: 1.08, 100131: 1.12, 100195: 1.04}
+    cv = {x: _ranked(r, r["top_effect"] or r["partial_effect"])["cv_error_ratio"] for x, r in rem.items()}
+    assert [x for x in kept if cv[x] > 0.5] == [100076] and round(cv[100076], 2) == 0.62
+    # false nulls: from refits; the nulls of final4 and final5 ran the same method
+    false = sorted(x for x, r in rows.items() if r["kind"] == "null" and r["verdict"] != "adequate")
+    assert false == [100064, 100069, 100091, 100131, 100156, 100183]
+    assert [rows[x]["top_effect"] for x in (100069, 100183)] == ["viscous_network", "second_flow_process"]
+    assert [round(_ranked(rows[x], rows[x]["top_effect"])["cv_error_ratio"], 2) for x in (100069, 100183)] == [0.24, 0.39]
+    assert [f"{_ranked(rows[x], e)['p_refit']:.1e}" for x, e in ((100064, "network_temperature"), (100091, "yield_evolution"),
+                                                                  (100156, "second_flow_process"))] == ["3.6e-05", "5.6e-04", "9.2e-07"]
+    mixed = [r for r in rows.values() if r["kind"] == "null" and r["noise_type"] == "mixed"]
+    assert (len(mixed), sum(r["verdict"] != "adequate" for r in mixed)) == (26, 4)
+    f4 = run.load_rows(RES / "final4")
+    both = [r for r in list(f4.values()) + list(rows.values()) if r["kind"] == "null"]
+    k = sum(r["verdict"] != "adequate" for r in both)
+    assert (k, len(both)) == (8, 240) and [round(x, 3) for x in run.clopper_pearson(k, len(both))] == [0.014, 0.065]
+    # the five detectable misses
+    missed = sorted(x for x, r in rows.items() if r["kind"] == "alt" and r["detectable"] and not r["correct"])
+    assert missed == [100020, 100031, 100059, 100135, 100149] and all(rows[x]["verdict"] == "unexplained" for x in missed)
+    pdf = [_ranked(rows[x], "pressure_dependent_flow") for x in (100020, 100059, 100149)]
+    assert [f"{rows[x]['lof']['p_value']:.1e}" for x in (100020, 100059, 100149)] == ["2.3e-03", "1.7e-06", "2.0e-04"]
+    assert [p["p_refit"] == 1.0 for p in pdf] == [True, True, False] and pdf[2]["p_refit"] < 1e-10
+    assert [round(p["cv_error_ratio"], 2) for p in pdf] == [1.00, 1.04, 1.37]
+    pressure = [r for r in list(f4.values()) + list(rows.values())
+                if r["kind"] == "alt" and r["hidden"][0][0] == "pressure_additive" and r["detectable"]]
+    assert (len(pressure), [r["seed"] for r in pressure if r["correct"]]) == (6, [100017])
+    assert f"{_ranked(rows[100031], 'temperature_dependent_flow')['p_refit']:.1e}" == "1.1e-06"
+    assert round(_ranked(rows[100031], "temperature_dependent_flow")["cv_error_ratio"], 2) == 1.57
+    assert round(_ranked(rows[100135], "viscous_network")["p_refit"], 3) == 0.038
+    # novel effects
+    assert s["novel_by_effect"]["back_stress"]["unexplained"] == 8 and s["novel_by_effect"]["mullins_damage"]["unexplained"] == 6
+    lock = [r["clean_misfit_over_noise"] for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking"]
+    assert s["novel_by_effect"]["rate_locking"]["adequate"] == 8 and (round(min(lock), 2), round(max(lock), 2)) == (0.01, 0.23)
+    assert sum(r["detectable_oracle"] for r in rows.values() if r["kind"] == "novel") == 16
+
+
+def test_the_pressure_forms_differ_on_table_2_as_the_docs_say():
+    """docs/diagnostics.md "The fifth final run": on trial 100059's truth the catalogue's
+    ``pressure_dependent_flow`` (alpha_p = 0.5, bcpmat) hardly moves the quasi-static stress but does
+    move the Hopkinson one, while the generator's additive term (refsim, alpha_add = 0.24) moves both."""
+    import bcpmat
+    from bcpmat import drivers
+    from bcpmat.params import MaterialParameters
+    from fits.diagnostics.catalogue import get_entry
+
+    generator, run = _runner()
+    tr = generator.draw_trial(*next(p for p in generator.trial_plan("final5") if p[0] == 100059))
+    truth = MaterialParameters("truth", dict(tr.truth_values))
+
+    def at(params, mode, rate):
+        df = drivers.uniaxial_stress(bcpmat.Material(params), rate, 0.15, mode, temperature=293.0,
+                                     thermal="isothermal", at=[0.12])
+        return df.iloc[int((df["true_strain_mag"] - 0.12).abs().argmin())]
+
+    base_qs, base_dyn = at(truth, "compression", 1e-4), at(truth, "compression", 1e3)
+    assert round(base_qs["true_stress_MPa_mag"], 1) == 3.5 and round(base_qs["pressure_MPa"], 1) == 1.2
+    p = get_entry("pressure_dependent_flow").apply(truth, alpha_p=0.5)
+    qs = at(p, "compression", 1e-4)["true_stress_MPa_mag"] / base_qs["true_stress_MPa_mag"] - 1
+    dyn = at(p, "compression", 1e3)["true_stress_MPa_mag"] / base_dyn["true_stress_MPa_mag"] - 1
+    assert 0.0 < qs < 0.006 and 0.13 < dyn < 0.155
+    clean = generator.make_testset(tr, noisy=False)
+    pred = run._bcpmat_predict(truth, clean)   # the same truth without the hidden term, bcpmat drivers
+    ratio = {c.mode: [] for c in clean}
+    for c, q in zip(clean, pred):
+        i = int(np.searchsorted(c.true_strain, 0.12))
+        ratio[c.mode].append(c.true_stress_Pa[i] / q[i])
+    assert tr.hidden[0][0] == "pressure_additive" and round(tr.hidden[0][1]["alpha_add"], 2) == 0.24
+    assert all(1.09 < x < 1.13 for x in ratio["compression"]) and all(0.89 < x < 0.93 for x in ratio["tension"])
