@@ -361,6 +361,16 @@ def make_testset(trial: Trial, noisy: bool = True):
 
 
 # ------------------------------------------------------------------------------ plan
+def specs_by_seed(*plans: str) -> dict:
+    """{seed: (seed, kind, effect)} over the named plans (``trial_plan``); a seed in two plans keeps
+    the first plan's spec.  The development studies look their seeds up here."""
+    out = {}
+    for name in plans:
+        for spec in trial_plan(name):
+            out.setdefault(spec[0], spec)
+    return out
+
+
 def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     """The seeded plans.  ``final``: 84 nulls, every alternative form 6 times (54), every novel effect
     8 times (24), 8 two-hidden trials: 170 trials, seeds 60000+.  ``final_run1``: the same plan on seeds

@@ -68,7 +68,7 @@ def main(argv=None):
     cache = Path(a.cache)
     cache.mkdir(parents=True, exist_ok=True)
     th = load_thresholds()
-    plans = {s: (s, k, e) for name in ("final2", "final3", "dev") for s, k, e in g.trial_plan(name)}
+    plans = g.specs_by_seed("final2", "final3", "dev")
     with open(a.out, "a") as fh:
         for seed in a.seeds:
             ns, r, J, B, G = inputs(seed, plans, cache)

@@ -39,7 +39,8 @@ def one(spec) -> dict:
                "lof_p": st.lof.get("p_value"), "lof_T": st.lof.get("T"), "lof_df": st.lof.get("df"),
                "cv_error_ratio": st.confirmations.get(st.verdict.get("top_effect"), {}).get("cv_error_ratio"),
                "confirmed": st.verdict.get("confirmed"), "evidence": st.verdict.get("evidence")}
-              for st in d.steps + ([d.remainder] if d.remainder is not None and d.remainder not in d.steps else [])]
+              for st in d.steps + ([d.remainder] if d.remainder is not None
+                                   and all(s is not d.remainder for s in d.steps) else [])]
     import subprocess
 
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
@@ -56,7 +57,7 @@ def main(argv=None):
     ap.add_argument("--out", required=True)
     ap.add_argument("seeds", nargs="+", type=int)
     a = ap.parse_args(argv)
-    plans = {s: (s, k, e) for name in ("final2", "final3", "final4", "dev") for s, k, e in g.trial_plan(name)}
+    plans = g.specs_by_seed("final2", "final3", "final4", "dev")
     unknown = [s for s in a.seeds if s not in plans]
     if unknown:
         sys.exit(f"remainder_dev: seed(s) {unknown} are in none of the plans final2, final3, final4, dev")

@@ -32,11 +32,10 @@ PLANS = ("final4", "novel_supplement", "final3")
 def _spec(seed: int):
     import generator as g
 
-    for plan in PLANS:
-        for p in g.trial_plan(plan):
-            if p[0] == seed:
-                return p
-    raise SystemExit(f"scatter_dev: seed {seed} is in none of the plans {', '.join(PLANS)}")
+    spec = g.specs_by_seed(*PLANS).get(seed)
+    if spec is None:
+        raise SystemExit(f"scatter_dev: seed {seed} is in none of the plans {', '.join(PLANS)}")
+    return spec
 
 
 def one(seed: int, prior: float, commit: str) -> dict:
