@@ -57,6 +57,7 @@ from bcpmat.tensor3 import bordered_solve3, det3, inv3, load3, mul3, mul3_nt, q_
 # >>> HOOKS (replaced by bcpmat.codegen)
 HAS_ANY_HOOKS = False
 HAS_FLOW_HOOKS = False
+HAS_OFFSET_HOOKS = False
 HAS_HEAT_HOOKS = False
 HAS_VISCOUS_HOOKS = False
 NEEDS_D_EFF = False
@@ -65,6 +66,11 @@ NEEDS_D_EFF = False
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def flow_hooks(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
     return 1.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def offset_hooks(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -205,11 +211,17 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
     cth = c_heat * denom_th
     th_h = dt * h * denom_th
 
+    # flow offset (kind "flow_offset", e.g. Bowden-Jukes pressure dependence): the flow of eq. 6 is
+    # driven by tau - D instead of tau [Pa]; D from the start-of-step state and this step's pressure,
+    # so it is constant during the implicit solve; no flow while tau <= D
+    D = 0.0
+    if HAS_OFFSET_HOOKS:
+        D = offset_hooks(p, th_n, eps_pn, pressure, gdot_prev, d_eff, th_init)
     dgam = 0.0
     x = 0.0
     th = th_n + th_h
     iters = 0
-    if tau_tr > 0.0:
+    if tau_tr > 0.0 and tau_tr > D:
         N0 = s[0] / tau_tr; N1 = s[1] / tau_tr; N2 = s[2] / tau_tr
         # largest admissible plastic increment along N: elastic strain back to the origin
         dg_max = et0 * N0 + et1 * N1 + et2 * N2
@@ -225,7 +237,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
         else:
             fe, _ = f_eps(p, eps_pn, False)
             ft, _ = f_theta(p, th)
-            x = tau_tr / (tau_hat * fe * ft)
+            x = (tau_tr - D) / (tau_hat * fe * ft)
             xm1_start = x ** (m - 1.0) if x > 0.0 else 0.0
         if not (x < x_hi):
             x = 0.5 * x_hi
@@ -279,7 +291,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     dlnH = (Hp / H - 1.0) / dxp
                 S = tau_hat * fe * ft * H
                 dS = S * (dfe / fe * SQ23 * ddg + dft / ft * dth + dlnH)
-                r = tau - S * x
+                r = tau - D - S * x
                 dr = dtau - S - x * dS
                 if r > 0.0:
                     x_lo = x
@@ -358,7 +370,7 @@ def _step(Fn, F1, dt, th_n, st, ks, so, ko, p, adiabatic, sig, kg):
                     ra0 = -(e0 - et0 + dgam * n0)
                     ra1 = -(e1 - et1 + dgam * n1)
                     ra2 = -(e2 - et2 + dgam * n2)
-                    r4 = -(tau - S * x) * sc
+                    r4 = -(tau - D - S * x) * sc
                     if max(abs(ra0), abs(ra1), abs(ra2)) <= 1e-14 and abs(r4) <= 1e-12 * tau_tr * sc:
                         conv = True
                         break

@@ -20,7 +20,7 @@ import os
 import sys
 from pathlib import Path
 
-from bcpmat.effects import Effect
+from bcpmat.effects import KINDS, Effect
 
 __all__ = ["kernel_module", "block_module", "cache_dir"]
 
@@ -45,7 +45,7 @@ def cache_dir() -> Path:
 
 def _hooks_source(effects: list[Effect], offsets: list[int]) -> str:
     lines = ["import bcpmat.effects as _bx"]
-    calls: dict[str, list[str]] = {k: [] for k in ("flow_factor", "modulus_I", "modulus_N", "heat", "viscous_stress")}
+    calls: dict[str, list[str]] = {k: [] for k in KINDS}
     for i, (eff, off) in enumerate(zip(effects, offsets)):
         mod, fn, path = eff.hook_import()
         if mod.startswith("bcpmat."):
@@ -58,6 +58,7 @@ def _hooks_source(effects: list[Effect], offsets: list[int]) -> str:
     lines += [
         f"HAS_ANY_HOOKS = {bool(effects)}",
         f"HAS_FLOW_HOOKS = {bool(calls['flow_factor'])}",
+        f"HAS_OFFSET_HOOKS = {bool(calls['flow_offset'])}",
         f"HAS_HEAT_HOOKS = {bool(calls['heat'])}",
         f"HAS_VISCOUS_HOOKS = {bool(calls['viscous_stress'])}",
         f"NEEDS_D_EFF = {needs_rate}",
@@ -65,6 +66,7 @@ def _hooks_source(effects: list[Effect], offsets: list[int]) -> str:
     ]
     for fname, kind, neutral, op in (
         ("flow_hooks", "flow_factor", "1.0", " * "),
+        ("offset_hooks", "flow_offset", "0.0", " + "),
         ("modulus_I_hooks", "modulus_I", "1.0", " * "),
         ("modulus_N_hooks", "modulus_N", "1.0", " * "),
         ("heat_hooks", "heat", "0.0", " + "),

@@ -17,6 +17,11 @@ a numba-compiled function with the fixed signature::
 ``flow_factor``
     multiplies the flow resistance ``tau_hat f_eps f_theta`` of eq. 6 (evaluated inside the implicit
     flow solve, so it may depend on ``gdot``, ``theta`` and ``eps_p`` of the end of the step).
+``flow_offset``
+    a stress D [Pa] subtracted from the driving stress of eq. 6, ``gdot = gdot0 ((tau - D) /
+    (tau_hat f_eps f_theta))^m`` (no flow while ``tau <= D``): a yield threshold shifted by the state,
+    such as the Bowden-Jukes pressure term ``D = alpha p``.  Evaluated once per step with the
+    start-of-step ``theta``, ``eps_p`` and ``gdot`` and the step's (end) pressure; offsets add.
 ``modulus_I`` / ``modulus_N``
     multiplies ``mu_I`` (eq. 5) / ``mu_N`` (eq. 4); evaluated with the start-of-step values.
 ``heat``
@@ -72,7 +77,7 @@ __all__ = [
     "import_file",
 ]
 
-KINDS = ("flow_factor", "modulus_I", "modulus_N", "heat", "viscous_stress")
+KINDS = ("flow_factor", "flow_offset", "modulus_I", "modulus_N", "heat", "viscous_stress")
 
 
 def EffectParameter(name: str, null: float, lower: float, upper: float, unit: str, doc: str,

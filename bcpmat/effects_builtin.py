@@ -33,19 +33,21 @@ register_effect(Effect(
 
 
 @nb.njit(cache=True)
-def _pressure_flow(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
-    # flow resistance raised by hydrostatic pressure: s -> s (1 + alpha_p p / 100 MPa)
-    return max(1.0 + p[0] * pressure / 1e8, 1e-3)
+def _pressure_offset(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
+    # Bowden-Jukes: the yield threshold rises by alpha p (pressure p [Pa], compression positive)
+    return p[0] * pressure
 
 
 register_effect(Effect(
     name="pressure_dependent_flow",
-    kind="flow_factor",
-    hook=_pressure_flow,
-    parameters=(EffectParameter("alpha_p", 0.0, 0.0, 2.0, "1/(100 MPa)",
-                                "relative rise of flow resistance per 100 MPa of pressure", typical=1.0),),
-    doc="Pressure-dependent yield of glassy polymers (Bowden & Jukes 1972; Boyce, Parks & Argon "
-        "1988: s + alpha p). Compression yields higher than tension. Null alpha_p = 0.",
+    kind="flow_offset",
+    hook=_pressure_offset,
+    parameters=(EffectParameter("alpha_bj", 0.0, 0.0, 0.5, "-",
+                                "pressure coefficient: the flow of eq. 6 is driven by tau - alpha_bj p "
+                                "(tau the norm of the deviatoric stress of network I)", typical=0.1),),
+    doc="Pressure-dependent yield of glassy polymers (Bowden & Jukes 1972: tau_y = tau_0 + alpha p): "
+        "eq. 6 driven by tau - alpha_bj p, so compression yields higher than tension by about the "
+        "same fraction at every rate. Null alpha_bj = 0.",
     identifiable_from="tension and compression at the same rate and temperature (or superposed "
                       "pressure); not identifiable from compression alone",
 ))

@@ -154,7 +154,7 @@ def materials():
     base = bcpmat.presets.table2()
     mat = bcpmat.Material(base)
     kro = bcpmat.Material(base, langevin="kroger")
-    eff = (base.with_effect("network_temperature", a_N=1.0).with_effect("pressure_dependent_flow", alpha_p=0.3)
+    eff = (base.with_effect("network_temperature", a_N=1.0).with_effect("pressure_dependent_flow", alpha_bj=0.15)
            .with_effect("partial_adiabatic", k_loss=50.0).with_effect("rate_dependent_modulus", c_E=0.05))
     return mat, kro, bcpmat.Material(eff)
 

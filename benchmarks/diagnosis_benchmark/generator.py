@@ -49,7 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import refsim  # noqa: E402
 
-__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "NOVEL", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "ALT_FINAL6", "NOVEL", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
            "baseline_params"]
 
 #: alternative generating forms -> the catalogue effect that should be named
@@ -63,6 +63,12 @@ NOVEL = ("mullins_damage", "rate_locking", "back_stress")
 #: a fourth novel effect, added after the fourth final run (plan ``novel_supplement`` only; the plans
 #: above draw from ``NOVEL``): a rate-dependent hardening that acts inside the tested strain range
 NOVEL_SUPPLEMENT = ("rate_network_hardening",)
+#: the pressure form of plan ``final6`` on: after the fifth final run the catalogue's
+#: ``pressure_dependent_flow`` took the Bowden-Jukes form tau - alpha p of ``pressure_additive``, so the
+#: benchmark hides a form that differs from it (a pressure coefficient that falls as the pressure grows);
+#: the plans before ``final6`` keep ``ALT`` as they were run
+ALT_FINAL6 = {**{k: v for k, v in ALT.items() if k != "pressure_additive"},
+              "pressure_saturating": "pressure_dependent_flow"}
 NOISE_TYPES = ("white", "correlated", "scatter", "mixed")
 
 
@@ -126,12 +132,14 @@ def _magnitude(rng, name):
     # drawn after the twelve above and only for it: every plan's trials stay those it was run with
     if name in NOVEL_SUPPLEMENT:
         d["rate_network_hardening"] = {"n_h": u(0.02, 0.06)}
+    if name == "pressure_saturating":    # likewise (plan final6 on)
+        d[name] = {"alpha_s": u(0.12, 0.3), "p_s": 10 ** u(math.log10(5e6), math.log10(4e7))}
     return d[name]
 
 
 # ------------------------------------------------------------------------------ design
 def _design(rng, effect_names, n_max=8):
-    need_tension = any(e == "pressure_additive" for e in effect_names)
+    need_tension = any(e in ("pressure_additive", "pressure_saturating") for e in effect_names)
     need_temps = any(e in ("arrhenius_flow", "network_exp_temperature") for e in effect_names)
     need_mid = any(e == "conduction_loss" for e in effect_names)
     n_T = int(rng.choice([1, 2, 3], p=[0.4, 0.4, 0.2]))
@@ -241,7 +249,8 @@ def _previous_fit(rng, v):
 
 
 def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) -> Trial:
-    """One trial (deterministic in ``seed``); ``kind`` in null/alt/novel/two, ``effect`` a refsim effect."""
+    """One trial (deterministic in ``seed``); ``kind`` in null/alt/novel/two, ``effect`` a refsim effect
+    (for ``two``: the pressure form of the pool, ``pressure_additive`` unless given)."""
     rng = np.random.default_rng(seed)
     kind = kind or str(rng.choice(["null", "alt", "novel", "two"]))
     if kind == "null":
@@ -251,8 +260,8 @@ def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) ->
     elif kind == "novel":
         hidden = [effect or str(rng.choice(NOVEL))]
     elif kind == "two":
-        pool = ["yield_rational", "pressure_additive", "network_exp_temperature", "eyring_beta", "beta_rising",
-                "maxwell_network", "arrhenius_flow"]
+        pool = ["yield_rational", effect or "pressure_additive", "network_exp_temperature", "eyring_beta",
+                "beta_rising", "maxwell_network", "arrhenius_flow"]
         hidden = list(rng.choice(pool, size=2, replace=False))
     else:
         raise ValueError(f"unknown trial kind {kind!r}")
@@ -289,7 +298,7 @@ def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) ->
     elif kind == "novel":
         expected = ["unexplained"]
     else:
-        expected = [ALT[h] for h in hidden]
+        expected = [{**ALT, **ALT_FINAL6}[h] for h in hidden]
     return Trial(seed, kind, hidden_vals, expected, design, nt, noise, truth, dict(hidden_vals), base_v, variant,
                  {"noise_seed": seed + 7919})
 
@@ -385,10 +394,16 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     ``rate_network_hardening`` (seeds 95000+), the same method and thresholds as ``final4``: the
     fourth final run's rate locking was invisible at its drawn magnitudes (docs/diagnostics.md).
     ``final5``: the final3 plan on seeds 100000+, for the remainder rule on the excess of the lack of
-    fit (``remainder_excess_ratio``; frozen before it was run, docs/diagnostics.md)."""
+    fit (``remainder_excess_ratio``; frozen before it was run, docs/diagnostics.md).  ``final6``: the
+    final3 plan on seeds 110000+ with ``ALT_FINAL6`` (the hidden pressure form ``pressure_saturating``,
+    also in the two-hidden pool), after the catalogue's pressure effect took the Bowden-Jukes form."""
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which in ("final3", "final4", "final5"):
+    if which == "final6":
+        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in NOVEL] * 8
+                 + ["two:pressure_saturating"] * 8)
+        seed0 = 110000
+    elif which in ("final3", "final4", "final5"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final3": 80000, "final4": 90000, "final5": 100000}[which]
     elif which in ("final", "final_run1", "final2"):

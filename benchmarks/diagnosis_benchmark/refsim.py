@@ -49,6 +49,7 @@ EFFECTS = {
     "yield_rational": ("A_y", "e_y", "H_y"),        # rational softening + linear hardening (yield evolution)
     "arrhenius_flow": ("A_arr",),                   # flow resistance ~ exp(A (theta0/theta - 1)) (temperature-dependent flow)
     "pressure_additive": ("alpha_add",),            # additive pressure term in the yield condition
+    "pressure_saturating": ("alpha_s", "p_s"),      # pressure term that saturates: alpha p / (1 + |p|/p_s)
     "network_exp_temperature": ("a_exp",),          # mu_N exp(a (theta/293 - 1)) (network temperature)
     "eyring_beta": ("s_b", "log10_gdot_b"),         # additive Eyring beta process (second flow process)
     "conduction_loss": ("c_loss",),                 # heat loss ~ (theta - theta_i)/sqrt(t) (partial adiabatic)
@@ -206,11 +207,15 @@ class _Model:
         return f
 
     def flow_rate(self, tau_eff, s, pressure):
-        """gdot from the yield condition tau_eff = s (gdot/gdot0)^(1/m) [+ alpha p] [+ s_b asinh(gdot/gdot_b)]."""
+        """gdot from the yield condition tau_eff = s (gdot/gdot0)^(1/m) [+ alpha p or + alpha_s p / (1 + |p|/p_s)]
+        [+ s_b asinh(gdot/gdot_b)]."""
         v, e = self.v, self.e
         drive = tau_eff
         if "pressure_additive" in e:
             drive = tau_eff - e["pressure_additive"]["alpha_add"] * pressure
+        if "pressure_saturating" in e:      # the pressure coefficient falls as the pressure grows
+            p = e["pressure_saturating"]
+            drive = tau_eff - p["alpha_s"] * pressure / (1.0 + abs(pressure) / p["p_s"])
         if drive <= 0.0:
             return 0.0
         g0 = v["gdot0"] * (drive / s) ** v["m"]

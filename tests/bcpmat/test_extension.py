@@ -22,6 +22,10 @@ def scale_network(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
     return p[0]
 
 @numba.njit(cache=True)
+def constant_offset(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
+    return p[0]
+
+@numba.njit(cache=True)
 def constant_heat(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
     return p[0]
 
@@ -29,6 +33,7 @@ P = lambda n, null, lo, hi: (EffectParameter(n, null, lo, hi, "-", "test"),)
 register_effect(Effect("t_flow", "flow_factor", scale_flow, P("c_flow", 1.0, 0.1, 10.0)))
 register_effect(Effect("t_netN", "modulus_N", scale_network, P("c_netN", 1.0, 0.1, 10.0)))
 register_effect(Effect("t_heat", "heat", constant_heat, P("c_heat", 0.0, 0.0, 1e9)))
+register_effect(Effect("t_offset", "flow_offset", constant_offset, P("c_offset", 0.0, 0.0, 1e8)))
 '''
 
 
@@ -49,6 +54,24 @@ def test_user_flow_factor_equals_scaled_tau_hat(table2, user_file):
     b = _curve(table2.replace(tau_hat=1.7 * table2.tau_hat))
     assert np.allclose(a["true_stress_MPa"], b["true_stress_MPa"], rtol=1e-9, atol=1e-9)
     assert np.allclose(a["temperature_K"], b["temperature_K"], rtol=1e-12)
+
+
+def test_user_flow_offset_raises_the_flow_stress_by_sqrt_3_2_of_it(table2, user_file):
+    """kind ``flow_offset``: eq. 6 driven by tau - D.  In steady uniaxial flow at the same plastic strain
+    and rate, network I's deviatoric norm tau rises by D, i.e. the axial stress by sqrt(3/2) D (network N
+    unchanged); isothermal, 1e-3 1/s, D = 2 MPa, strains 0.3-0.6: within 0.3 % (measured 0.04-0.07 %).  Before
+    yield the offset only delays the flow."""
+    D = 2e6
+    kw = dict(thermal="isothermal", n_steps=2000)
+    a = drivers.uniaxial_stress(bcpmat.Material(table2.with_effect("t_offset", file=str(user_file), c_offset=D)),
+                                1e-3, 0.6, **kw)
+    b = drivers.uniaxial_stress(bcpmat.Material(table2), 1e-3, 0.6, **kw)
+    late = a["true_strain_mag"].to_numpy() > 0.3
+    gain = (a["true_stress_MPa_mag"] - b["true_stress_MPa_mag"]).to_numpy()[late] * 1e6 / (np.sqrt(1.5) * D)
+    assert np.all(np.abs(gain - 1.0) < 3e-3), (gain.min(), gain.max())
+    # the offset only delays the flow: never below the baseline, the same at the first increment
+    assert np.all(a["true_stress_MPa_mag"].to_numpy() >= b["true_stress_MPa_mag"].to_numpy() - 1e-9)
+    assert a["true_stress_MPa"].iloc[1] == pytest.approx(b["true_stress_MPa"].iloc[1], rel=1e-4)
 
 
 def test_user_network_factor_equals_scaled_mu_N(table2, user_file):

@@ -38,7 +38,7 @@ def test_packed_vector_by_name(table2):
     assert langevin(v[L.P_IL0_I]) == pytest.approx(1 / table2.lambda_L_I, rel=1e-12)
     assert langevin(v[L.P_IL0_N]) == pytest.approx(1 / table2.lambda_L_N, rel=1e-12)
     # effects follow the base part, in declaration order
-    eff = table2.with_effect("network_temperature", a_N=0.7).with_effect("pressure_dependent_flow", alpha_p=0.2)
+    eff = table2.with_effect("network_temperature", a_N=0.7).with_effect("pressure_dependent_flow", alpha_bj=0.2)
     ve = eff.kernel_vector()
     assert ve.size == L.N_PBASE + 2 and list(ve[L.N_PBASE:]) == [0.7, 0.2]
 

@@ -76,11 +76,15 @@ def test_other_dimensions_are_rejected(table2):
 
 
 def test_effect_parameter_units(table2):
-    d = table2.with_effect("pressure_dependent_flow", alpha_p=0.5).to_dict()
-    d["effects"][0]["parameters"]["alpha_p"] = {"value": 0.5, "unit": "1/(100 MPa)"}
-    assert MaterialParameters.from_dict(d).all_values()["alpha_p"] == 0.5
-    d["effects"][0]["parameters"]["alpha_p"] = {"value": 0.5, "unit": "1/MPa"}
-    with pytest.raises(bcpmat.ParameterError, match="effect 'pressure_dependent_flow'.*alpha_p.*'1/MPa'"):
+    d = table2.with_effect("pressure_dependent_flow", alpha_bj=0.2).to_dict()
+    d["effects"][0]["parameters"]["alpha_bj"] = {"value": 0.2, "unit": "-"}
+    assert MaterialParameters.from_dict(d).all_values()["alpha_bj"] == 0.2
+    d["effects"][0]["parameters"]["alpha_bj"] = {"value": 0.2, "unit": "1/MPa"}
+    with pytest.raises(bcpmat.ParameterError, match="effect 'pressure_dependent_flow'.*alpha_bj.*'1/MPa'"):
+        MaterialParameters.from_dict(d)
+    # the parameter of the old multiplicative form is not read as the new one
+    d["effects"][0]["parameters"] = {"alpha_p": 0.5}
+    with pytest.raises(bcpmat.ParameterError, match="alpha_p"):
         MaterialParameters.from_dict(d)
     d["effects"] = [{"name": "no_such_effect"}]
     with pytest.raises(bcpmat.ParameterError, match="unknown effect 'no_such_effect'"):

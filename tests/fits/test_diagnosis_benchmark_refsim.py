@@ -99,3 +99,41 @@ def test_rate_network_hardening_scales_network_N_by_its_rate_factor(rate):
                                       v["kappa_N"])[0] for e in x])
     expect = ((1.0 + rate / 1e-4) ** n_h - 1.0) * np.abs(sN[:, 0] - sN[:, 1])
     np.testing.assert_allclose(gain, expect, rtol=3e-3)
+
+
+@pytest.mark.parametrize("mode,rate,adi,emax", [("compression", 1e-3, False, 0.8), ("tension", 1e-3, False, 0.35),
+                                                ("compression", 3e3, True, 0.5)])
+def test_bcpmat_bowden_jukes_agrees_with_the_reference_additive_pressure_term(mode, rate, adi, emax):
+    """The kernel's ``flow_offset`` hook as ``pressure_dependent_flow`` (eq. 6 driven by tau - alpha p)
+    against the reference simulator's independent ``pressure_additive`` (same form, alpha = 0.2):
+    within the base model's fixed-increment agreement (measured 0.7-1.3e-4 of the peak at 8000
+    increments), while the pressure term itself moves the curve by 5-10 % at every rate (measured at
+    the end: +8.9 % at 1e-3 1/s and +8.5 % at 3e3 1/s in compression, -7.5 % in tension)."""
+    alpha = 0.2
+    x = np.linspace(0.005, emax, 60)
+    ref = refsim.simulate(refsim.RefMaterial({}, {"pressure_additive": {"alpha_add": alpha}}), mode, rate, x,
+                          293.0, adi)[0]
+    ref0 = refsim.simulate(refsim.RefMaterial({}), mode, rate, x, 293.0, adi)[0]
+    m = bcpmat.Material(bcpmat.presets.table2().with_effect("pressure_dependent_flow", alpha_bj=alpha))
+    df = drivers.uniaxial_stress(m, rate, emax, mode, temperature=293.0,
+                                 thermal="adiabatic" if adi else "isothermal", n_steps=8000)
+    p = np.interp(x, df["true_strain_mag"], df["true_stress_MPa_mag"]) * 1e6
+    assert np.max(np.abs(p - ref)) / ref.max() < 2e-4     # measured 0.7-1.3e-4
+    shift = ref[-1] / ref0[-1] - 1.0
+    assert (0.03 < shift < 0.12) if mode == "compression" else (-0.12 < shift < -0.03)
+
+
+def test_saturating_pressure_term_is_linear_at_low_and_weaker_at_high_pressure():
+    """``pressure_saturating`` (plan final6's hidden pressure form): alpha_s p / (1 + |p|/p_s) is the
+    additive term alpha p while p << p_s, and a fraction of it at p ~ p_s."""
+    x = np.linspace(0.005, 0.4, 12)
+    base = refsim.simulate(refsim.RefMaterial({}), "compression", 1e-3, x)[0]
+    lin = refsim.simulate(refsim.RefMaterial({}, {"pressure_additive": {"alpha_add": 0.2}}), "compression", 1e-3, x)[0]
+    big = refsim.simulate(refsim.RefMaterial({}, {"pressure_saturating": {"alpha_s": 0.2, "p_s": 1e12}}),
+                          "compression", 1e-3, x)[0]
+    np.testing.assert_allclose(big, lin, rtol=1e-6)
+    # at 1e-3 1/s the pressure is ~1-3 MPa: p_s = 1 MPa keeps a third to a half of the shift
+    low = refsim.simulate(refsim.RefMaterial({}, {"pressure_saturating": {"alpha_s": 0.2, "p_s": 1e6}}),
+                          "compression", 1e-3, x)[0]
+    frac = (low[-1] - base[-1]) / (lin[-1] - base[-1])
+    assert 0.2 < frac < 0.6

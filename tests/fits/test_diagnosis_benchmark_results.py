@@ -726,15 +726,34 @@ def test_the_fifth_final_run_as_the_docs_say():
     assert sum(r["detectable_oracle"] for r in rows.values() if r["kind"] == "novel") == 16
 
 
-def test_the_pressure_forms_differ_on_table_2_as_the_docs_say():
-    """docs/diagnostics.md "The fifth final run": on trial 100059's truth the catalogue's
-    ``pressure_dependent_flow`` (alpha_p = 0.5, bcpmat) hardly moves the quasi-static stress but does
-    move the Hopkinson one, while the generator's additive term (refsim, alpha_add = 0.24) moves both."""
+OLD_PRESSURE_FORM = """
+import numba
+from bcpmat.effects import Effect, EffectParameter, register_effect
+
+@numba.njit(cache=True)
+def _old_pressure(p, theta, eps_p, pressure, gdot, d_eff, theta_init):
+    return max(1.0 + p[0] * pressure / 1e8, 1e-3)
+
+register_effect(Effect(name="multiplicative_pressure_until_final5", kind="flow_factor", hook=_old_pressure,
+    parameters=(EffectParameter("alpha_p", 0.0, 0.0, 2.0, "1/(100 MPa)", "old form"),),
+    doc="the catalogue's pressure form up to the fifth final run", identifiable_from="-", in_catalogue=False))
+"""
+
+
+def test_the_pressure_forms_differ_on_table_2_as_the_docs_say(tmp_path):
+    """docs/diagnostics.md "The fifth final run": on trial 100059's truth the catalogue's pressure form
+    of that run (s (1 + alpha_p p / 100 MPa), alpha_p = 0.5, here a user effect) hardly moves the
+    quasi-static stress but does move the Hopkinson one, while the generator's additive term (refsim,
+    alpha_add = 0.24) moves both; the Bowden-Jukes form that replaced it (``pressure_dependent_flow``,
+    tau - alpha_bj p) at alpha_bj = 0.24 moves both as the generator does."""
     import bcpmat
     from bcpmat import drivers
     from bcpmat.params import MaterialParameters
     from fits.diagnostics.catalogue import get_entry
 
+    path = tmp_path / "old_pressure.py"
+    path.write_text(OLD_PRESSURE_FORM)
+    bcpmat.load_effects_file(path)
     generator, run = _runner()
     tr = generator.draw_trial(*next(p for p in generator.trial_plan("final5") if p[0] == 100059))
     truth = MaterialParameters("truth", dict(tr.truth_values))
@@ -744,12 +763,15 @@ def test_the_pressure_forms_differ_on_table_2_as_the_docs_say():
                                      thermal="isothermal", at=[0.12])
         return df.iloc[int((df["true_strain_mag"] - 0.12).abs().argmin())]
 
-    base_qs, base_dyn = at(truth, "compression", 1e-4), at(truth, "compression", 1e3)
-    assert round(base_qs["true_stress_MPa_mag"], 1) == 3.5 and round(base_qs["pressure_MPa"], 1) == 1.2
-    p = get_entry("pressure_dependent_flow").apply(truth, alpha_p=0.5)
-    qs = at(p, "compression", 1e-4)["true_stress_MPa_mag"] / base_qs["true_stress_MPa_mag"] - 1
-    dyn = at(p, "compression", 1e3)["true_stress_MPa_mag"] / base_dyn["true_stress_MPa_mag"] - 1
-    assert 0.0 < qs < 0.006 and 0.13 < dyn < 0.155
+    base = {(mode, rate): at(truth, mode, rate) for mode in ("compression", "tension") for rate in (1e-4, 1e3)}
+    b_qs = base[("compression", 1e-4)]
+    assert round(b_qs["true_stress_MPa_mag"], 1) == 3.5 and round(b_qs["pressure_MPa"], 1) == 1.2
+
+    def gain(params, mode, rate):
+        return at(params, mode, rate)["true_stress_MPa_mag"] / base[(mode, rate)]["true_stress_MPa_mag"] - 1
+
+    old = truth.with_effect("multiplicative_pressure_until_final5", alpha_p=0.5)
+    assert 0.0 < gain(old, "compression", 1e-4) < 0.006 and 0.13 < gain(old, "compression", 1e3) < 0.155
     clean = generator.make_testset(tr, noisy=False)
     pred = run._bcpmat_predict(truth, clean)   # the same truth without the hidden term, bcpmat drivers
     ratio = {c.mode: [] for c in clean}
@@ -758,3 +780,6 @@ def test_the_pressure_forms_differ_on_table_2_as_the_docs_say():
         ratio[c.mode].append(c.true_stress_Pa[i] / q[i])
     assert tr.hidden[0][0] == "pressure_additive" and round(tr.hidden[0][1]["alpha_add"], 2) == 0.24
     assert all(1.09 < x < 1.13 for x in ratio["compression"]) and all(0.89 < x < 0.93 for x in ratio["tension"])
+    new = get_entry("pressure_dependent_flow").apply(truth, alpha_bj=0.24)
+    for rate in (1e-4, 1e3):
+        assert 0.09 < gain(new, "compression", rate) < 0.13 and -0.11 < gain(new, "tension", rate) < -0.07
