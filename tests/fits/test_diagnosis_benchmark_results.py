@@ -783,3 +783,23 @@ def test_the_pressure_forms_differ_on_table_2_as_the_docs_say(tmp_path):
     new = get_entry("pressure_dependent_flow").apply(truth, alpha_bj=0.24)
     for rate in (1e-4, 1e3):
         assert 0.09 < gain(new, "compression", rate) < 0.13 and -0.11 < gain(new, "tension", rate) < -0.07
+
+
+def test_the_heldout_rule_development_study_as_the_docs_say():
+    """docs/diagnostics.md "A refit that the held-out error does not support" (development figures for
+    the run after the sixth, rebuilt from the records of the final runs 3-5, no diagnosis rerun): the
+    rebuilt first round repeats every recorded one it rebuilds, and (H1) moves five false nulls to
+    ``adequate`` (80055, 90116, 100064, 100091, 100156), one novel back stress that the frozen rule
+    does not call detectable (100100) and two detectable alternative forms that read ``unexplained``
+    (100031, 100135: wrong either way) to ``adequate``."""
+    import heldout_dev
+
+    out = heldout_dev.study()
+    assert out == json.loads((RES / "heldout_dev" / "summary.json").read_text())
+    rebuilt = {r: (v["check"]["rebuilt"], v["check"]["agrees with the record"]) for r, v in out["runs"].items()}
+    assert rebuilt == {"final3": (165, 165), "final4": (166, 166), "final5": (172, 172)}
+    moved = {m["seed"]: (m["kind"], m["rule"], m["h1"], m["detectable"]) for v in out["runs"].values() for m in v["moved"]}
+    assert {s for s, m in moved.items() if m[0] == "null"} == {80055, 90116, 100064, 100091, 100156}
+    assert moved[100100] == ("novel", "unexplained", "adequate", False)
+    assert moved[100031] == moved[100135] == ("alt", "unexplained", "adequate", True)
+    assert len(moved) == 8 and all(m[1:3] == ("unexplained", "adequate") for m in moved.values())

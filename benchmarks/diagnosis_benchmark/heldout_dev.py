@@ -1,0 +1,93 @@
+"""Development study (records only, no diagnosis is rerun): should a refit that the held-out error
+does not support make a trial `unexplained`?
+
+Section 10 of docs/diagnostics.md reads `unexplained` when the lack of fit is significant, a score is
+significant and no valid refit contradicts it, or a refit's likelihood-ratio p is below alpha / (number
+refitted) although its held-out error does not confirm it.  Every false null of every final run came
+from a refit; the fifth final run's four false `unexplained` nulls had refits significant at
+held-out ratios of 1.02-1.32, i.e. the effect did not lower the held-out error at all.
+
+The alternative rule (H1): a refit whose held-out error ratio is >= ``H1_RATIO`` (= 1: no held-out
+gain) is no evidence of misfit: it neither counts as a significant refit nor leaves its significant
+score open (it overrules the score, as a non-significant refit does).  Nothing else changes; in
+particular the lack-of-fit test still reads `unexplained` on its own.
+
+The first round's verdict is rebuilt from each committed trial record (its ranking: Holm-adjusted
+score p, identifiability, refit p and held-out ratio; its lack-of-fit p), under the rule as it is
+(checked against the recorded verdict) and under (H1), on the final runs 3-5 (the rule has been
+the same in its first round since the third).  Trials whose first round names an effect are
+unchanged by (H1) and not rebuilt further.
+
+    python benchmarks/diagnosis_benchmark/heldout_dev.py   # -> benchmarks/results/diagnostics_v2/heldout_dev/summary.json
+"""
+from __future__ import annotations
+
+import json
+from collections import Counter
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+RUNS = ("final3", "final4", "final5")
+OUT = ROOT / "benchmarks" / "results" / "diagnostics_v2" / "heldout_dev"
+H1_RATIO = 1.0
+
+
+def first_round(rec: dict, th: dict, h1: bool) -> str:
+    """The first round's verdict from a trial record (``verdict.decide`` re-derived on its summary)."""
+    rk = [r for r in rec.get("ranking") or [] if r.get("p_adjusted") is not None]
+    refitted = [r for r in rk if r.get("p_refit") is not None]
+    m = max(len(refitted), 1)
+
+    def heldout(r):
+        return r["cv_error_ratio"] if r.get("cv_error_ratio") is not None else float("inf")
+
+    refit_sig = {r["effect"] for r in refitted if r["p_refit"] < th["alpha"] / m}
+    if h1:
+        refit_sig = {e for e in refit_sig if heldout(next(r for r in refitted if r["effect"] == e)) < H1_RATIO}
+    conf = [r for r in refitted if r["effect"] in refit_sig and heldout(r) <= th["cv_confirm_ratio"]]
+    if conf:
+        return "missing_effect"
+    sig = [r for r in rk if r.get("identifiable") and r["p_adjusted"] < th["alpha"]]
+    sig_open = [r for r in sig if r.get("p_refit") is None or r["effect"] in refit_sig]
+    lof_sig = (rec.get("lof") or {}).get("p_value", 1.0) < th["lof_alpha"]
+    return "unexplained" if (lof_sig or sig_open or refit_sig) else "adequate"
+
+
+def study() -> dict:
+    """The rebuilt first rounds of ``RUNS`` under the rule and under (H1): per run, the check against
+    the records and the trials (H1) moves."""
+    th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())
+    out = {"rule": f"(H1): a refit with held-out ratio >= {H1_RATIO} is no evidence of misfit", "runs": {}}
+    for run in RUNS:
+        rows = [json.loads(line) for line in
+                (ROOT / "benchmarks" / "results" / "diagnostics_v2" / run / "trials.jsonl").read_text().splitlines()]
+        moved, check = [], Counter()
+        for rec in rows:
+            if rec.get("verdict") in (None, "insufficient_data", "error"):
+                continue
+            now, alt = first_round(rec, th, False), first_round(rec, th, True)
+            if now != "missing_effect":
+                check["rebuilt"] += 1
+                check["agrees with the record"] += now == rec["verdict"]
+            if alt != now:
+                moved.append({"seed": rec["seed"], "kind": rec["kind"], "hidden": [h[0] for h in rec["hidden"]],
+                              "detectable": rec.get("detectable"), "noise_type": rec.get("noise_type"),
+                              "recorded": rec["verdict"], "rule": now, "h1": alt})
+        by = Counter((m["kind"], m["rule"], m["h1"]) for m in moved)
+        out["runs"][run] = {"trials": len(rows), "check": dict(check), "moved": moved,
+                            "moved_by_kind": {f"{k} {a} -> {b}": n for (k, a, b), n in sorted(by.items())}}
+    return out
+
+
+def main():
+    out = study()
+    for run, v in out["runs"].items():
+        print(f"{run}: {v['trials']} trials; first round rebuilt {v['check']['rebuilt']}, agrees with the record "
+              f"{v['check']['agrees with the record']}; (H1) moves {len(v['moved'])}: {v['moved_by_kind']}")
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "summary.json").write_text(json.dumps(out, indent=1) + "\n")
+    print(f"written {OUT / 'summary.json'}")
+
+
+if __name__ == "__main__":
+    main()
