@@ -41,10 +41,14 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       ``ambiguity_cos`` with it, "cannot be told apart with these tests";
     * else ``unexplained`` if the misfit is significant (lack-of-fit test at ``lof_alpha``, a
       significant score that no valid refit contradicts, or a refit whose likelihood-ratio p is below
-      ``alpha`` / (number refitted) but whose held-out error does not confirm it), else ``adequate``.
+      ``alpha`` / (number refitted) and whose held-out error ratio is below
+      ``refit_evidence_cv_ratio`` = 1 but above ``cv_confirm_ratio``), else ``adequate``.
       A refit tests the score's hypothesis without its linearisation, so a valid refit (one that
       ended at or below the baseline's objective: a nested optimum) whose likelihood-ratio test is
-      not significant overrules its significant score; the report names it.  (A rate-dependent
+      not significant overrules its significant score; the report names it.  So does (H1) a
+      significant refit that does not lower the held-out error at all (ratio >= 1): the in-sample
+      likelihood ratio of a refit is anti-conservative on correlated noise (the fifth final run's
+      four false `unexplained` nulls, held-out 1.02-1.32; ``heldout_dev.py``).  (A rate-dependent
       modulus on a null of the second final run scored p = 3.4e-6 (Holm) from a bootstrap sample
       whose fitted tail was far lighter than chi-square's 0.002, and its refit read p = 0.37.)
       A refit that ended above the baseline's objective did not converge and overrules nothing.
@@ -56,11 +60,13 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     sig = [s for s in scores if s.identifiable and not s.error and s.p_adjusted < th["alpha"]]
     m = max(len(confirmations), 1)
     refit_sig = {e for e, c in confirmations.items() if c["p_refit"] < th["alpha"] / m}
-    overruled = [s for s in sig if s.effect in confirmations and s.effect not in refit_sig
+    # (H1): a significant refit without held-out gain (ratio >= refit_evidence_cv_ratio, or none) is no evidence
+    no_gain = {e for e in refit_sig if not _below(confirmations[e].get("cv_error_ratio"), th["refit_evidence_cv_ratio"])}
+    overruled = [s for s in sig if s.effect in confirmations and (s.effect not in refit_sig or s.effect in no_gain)
                  and confirmations[s.effect].get("refit_valid", True)]
     sig_open = [s for s in sig if s not in overruled]
     conf = [s for s in scores if s.effect in refit_sig
-            and confirmations[s.effect]["cv_error_ratio"] <= th["cv_confirm_ratio"]]
+            and _below(confirmations[s.effect]["cv_error_ratio"], th["cv_confirm_ratio"], inclusive=True)]
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
            "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": "",
            "reasons": []}
@@ -87,14 +93,14 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                              f"pooled {confirmations[top.effect]['cv_nmad_ratio']:.2f} x: weighted-mean CV NMAD "
                              f"{confirmations[top.effect]['cv_nmad']:.2f} % vs "
                              f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %)"))
-    elif lof.get("significant") or sig_open or refit_sig:
+    elif lof.get("significant") or sig_open or (refit_sig - no_gain):
         why = []
         if lof.get("significant"):
             why.append(f"lack-of-fit test p = {lof['p_value']:.3g}"
                        + (" (pure error from replicates included)" if lof.get("pure_error") else ""))
         if confirmations:
             why.append("refitted but not confirmed (refit p / held-out ratio): " + ", ".join(
-                f"{e} ({c['p_refit']:.2g} / {c['cv_error_ratio']:.2f})" for e, c in confirmations.items()))
+                f"{e} ({c['p_refit']:.2g} / {_ratio_text(c.get('cv_error_ratio'))})" for e, c in confirmations.items()))
         elif sig_open:
             why.append("significant score but not refitted: " + ", ".join(s.effect for s in sig_open))
         out.update(verdict="unexplained", top_effect=None, reasons=why,
@@ -106,9 +112,25 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                              + (f" ({noise['text']})" if noise and noise.get("text") else "")
                              + "".join(f"; the score test of {s.effect} was significant (Holm-adjusted p = "
                                        f"{s.p_adjusted:.3g}) but its refit was not (likelihood-ratio p = "
-                                       f"{confirmations[s.effect]['p_refit']:.3g})" for s in overruled)))
+                                       f"{confirmations[s.effect]['p_refit']:.3g})" for s in overruled
+                                       if s.effect not in no_gain)
+                       + "".join(f"; the refit of {e} was significant (likelihood-ratio p = "
+                                 f"{confirmations[e]['p_refit']:.3g}) but did not lower the held-out error "
+                                 f"(ratio {_ratio_text(confirmations[e].get('cv_error_ratio'))})"
+                                 for e in sorted(no_gain))))
     out["overruled"] = [s.effect for s in overruled]
+    out["refit_without_heldout_gain"] = sorted(no_gain)
     return out
+
+
+def _below(x, limit: float, inclusive: bool = False) -> bool:
+    """``x < limit`` (``<=`` if ``inclusive``) for a held-out ratio that may be missing or not finite
+    (then False: no gain)."""
+    return x is not None and math.isfinite(x) and (x <= limit if inclusive else x < limit)
+
+
+def _ratio_text(x) -> str:
+    return f"{x:.2f}" if x is not None and math.isfinite(x) else "not computed"
 
 
 def excess_left(first_lof: dict, second_lof: dict) -> float:

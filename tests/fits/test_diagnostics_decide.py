@@ -53,12 +53,28 @@ def test_lack_of_fit_is_not_overruled_by_refits():
 
 
 def test_a_significant_refit_that_the_held_out_error_does_not_confirm_reads_unexplained():
+    # a held-out gain short of confirmation (0.95: below refit_evidence_cv_ratio = 1, above cv_confirm_ratio = 0.9)
     # Bonferroni over the refitted: 0.004 < alpha = 0.005 alone, but not < alpha / 2 with two refitted
-    one = decide([_score("x", 0.5)], {"x": _refit(0.004, cv=1.05)}, NO_LOF, TH)
-    assert one["verdict"] == "unexplained"
+    one = decide([_score("x", 0.5)], {"x": _refit(0.004, cv=0.95)}, NO_LOF, TH)
+    assert one["verdict"] == "unexplained" and one["refit_without_heldout_gain"] == []
     two = decide([_score("x", 0.5), _score("y", 0.5, (0.0, 1.0))],
-                 {"x": _refit(0.004, cv=1.05), "y": _refit(0.5)}, NO_LOF, TH)
+                 {"x": _refit(0.004, cv=0.95), "y": _refit(0.5)}, NO_LOF, TH)
     assert two["verdict"] == "adequate"
+
+
+@pytest.mark.parametrize("cv", [1.0, 1.32, None, float("nan")])
+def test_h1_a_significant_refit_without_held_out_gain_is_no_evidence(cv):
+    """(H1): the refit's likelihood ratio is significant but the held-out error does not fall (ratio >= 1,
+    or not computed): no evidence of misfit; its significant score is overruled and the report says why."""
+    v = decide([_score("x", 1e-4)], {"x": _refit(1e-6, cv=cv)}, NO_LOF, TH)
+    assert v["verdict"] == "adequate" and v["overruled"] == ["x"] and v["refit_without_heldout_gain"] == ["x"]
+    assert "the refit of x was significant (likelihood-ratio p = 1e-06) but did not lower the held-out error" in v["evidence"]
+    assert "score test of x was significant" not in v["evidence"]
+    # the lack-of-fit test still reads unexplained on its own
+    assert decide([_score("x", 1e-4)], {"x": _refit(1e-6, cv=cv)}, {"significant": True, "p_value": 1e-4},
+                  TH)["verdict"] == "unexplained"
+    # just below 1 it is evidence again
+    assert decide([_score("x", 1e-4)], {"x": _refit(1e-6, cv=0.99)}, NO_LOF, TH)["verdict"] == "unexplained"
 
 
 def test_missing_effect_is_the_confirmed_refit_with_the_lowest_whitened_rss():
