@@ -396,13 +396,14 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     ``final5``: the final3 plan on seeds 100000+, for the remainder rule on the excess of the lack of
     fit (``remainder_excess_ratio``; frozen before it was run, docs/diagnostics.md).  ``final6``: the
     final3 plan on seeds 110000+ with ``ALT_FINAL6`` (the hidden pressure form ``pressure_saturating``,
-    also in the two-hidden pool), after the catalogue's pressure effect took the Bowden-Jukes form."""
+    also in the two-hidden pool), after the catalogue's pressure effect took the Bowden-Jukes form.
+    ``final7``: the final6 plan on seeds 120000+, for rule (H1) of the verdict (frozen before it is run)."""
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which == "final6":
+    if which in ("final6", "final7"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in NOVEL] * 8
                  + ["two:pressure_saturating"] * 8)
-        seed0 = 110000
+        seed0 = {"final6": 110000, "final7": 120000}[which]
     elif which in ("final3", "final4", "final5"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final3": 80000, "final4": 90000, "final5": 100000}[which]
