@@ -803,3 +803,29 @@ def test_the_heldout_rule_development_study_as_the_docs_say():
     assert moved[100100] == ("novel", "unexplained", "adequate", False)
     assert moved[100031] == moved[100135] == ("alt", "unexplained", "adequate", True)
     assert len(moved) == 8 and all(m[1:3] == ("unexplained", "adequate") for m in moved.values())
+
+
+def test_the_sixth_final_run_so_far_as_the_docs_say():
+    """docs/diagnostics.md "The sixth final run": the first 136 of its 206 trials at 5d026da (stopped when
+    the session's time ran out; resumable), the table, the pressure trials and the false nulls."""
+    import heldout_dev
+
+    generator, run = _runner()
+    rows = run.load_rows(RES / "final6")
+    plan = generator.trial_plan("final6")
+    assert len(rows) == 136 and set(rows) <= {p[0] for p in plan}
+    assert {r["commit"][:7] for r in rows.values()} == {"5d026da"}
+    s = run.summarise([rows[p[0]] for p in plan if p[0] in rows])
+    assert _kn(s["null_false_missing_effect"]) == (2, 80) and _kn(s["null_false_unexplained"]) == (2, 80)
+    assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.014, 0.123]
+    assert _kn(s["detectable_top1"]) == (14, 14) and round(s["detectable_top1"]["ci95"][0], 3) == 0.768
+    assert _kn(s["novel_unexplained"]) == (9, 16) and _kn(s["novel_wrong_name"]) == (0, 16)
+    assert _kn(s["two_top_in_hidden"]) == (5, 5)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.347, abs=5e-4) and s["n_confirmed"] == 22
+    press = {x: (r["verdict"], r["top_effect"], r["detectable"]) for x, r in rows.items()
+             if r["kind"] == "alt" and r["hidden"][0][0] == "pressure_saturating"}
+    assert sorted(v for v in press.values() if v[2]) == [("missing_effect", "pressure_dependent_flow", True)] * 3
+    false = sorted(x for x, r in rows.items() if r["kind"] == "null" and r["verdict"] != "adequate")
+    assert false == [110015, 110094, 110112, 110115]
+    th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())
+    assert [x for x in false if heldout_dev.first_round(rows[x], th, True) == "adequate"] == [110115]
