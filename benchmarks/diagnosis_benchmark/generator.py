@@ -49,7 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import refsim  # noqa: E402
 
-__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "ALT_FINAL6", "NOVEL", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
            "baseline_params"]
 
 #: alternative generating forms -> the catalogue effect that should be named
@@ -69,6 +69,8 @@ NOVEL_SUPPLEMENT = ("rate_network_hardening",)
 #: the plans before ``final6`` keep ``ALT`` as they were run
 ALT_FINAL6 = {**{k: v for k, v in ALT.items() if k != "pressure_additive"},
               "pressure_saturating": "pressure_dependent_flow"}
+#: the catalogue effect that is the right answer for every hidden form of every plan
+CATALOGUE_NAME_OF = {**ALT, **ALT_FINAL6}
 NOISE_TYPES = ("white", "correlated", "scatter", "mixed")
 
 
@@ -298,7 +300,7 @@ def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) ->
     elif kind == "novel":
         expected = ["unexplained"]
     else:
-        expected = [{**ALT, **ALT_FINAL6}[h] for h in hidden]
+        expected = [CATALOGUE_NAME_OF[h] for h in hidden]
     return Trial(seed, kind, hidden_vals, expected, design, nt, noise, truth, dict(hidden_vals), base_v, variant,
                  {"noise_seed": seed + 7919})
 

@@ -23,40 +23,57 @@ unchanged by (H1) and not rebuilt further.
 from __future__ import annotations
 
 import json
+import math
 from collections import Counter
 from pathlib import Path
+
+from fits.diagnostics import verdict
+from fits.diagnostics.ranking import CandidateScore
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ("final3", "final4", "final5")
 OUT = ROOT / "benchmarks" / "results" / "diagnostics_v2" / "heldout_dev"
-H1_RATIO = 1.0
+H1_RATIO = 1.0            # the value frozen as refit_evidence_cv_ratio (thresholds.json)
+NOT_COMPUTED_BEFORE_H1 = 1e300
 
 
 def first_round(rec: dict, th: dict, h1: bool) -> str:
-    """The first round's verdict from a trial record (``verdict.decide`` re-derived on its summary)."""
-    rk = [r for r in rec.get("ranking") or [] if r.get("p_adjusted") is not None]
-    refitted = [r for r in rk if r.get("p_refit") is not None]
-    m = max(len(refitted), 1)
+    """The first round's verdict from a trial record, by ``fits.diagnostics.verdict.decide`` itself.
 
-    def heldout(r):
-        return r["cv_error_ratio"] if r.get("cv_error_ratio") is not None else float("inf")
-
-    refit_sig = {r["effect"] for r in refitted if r["p_refit"] < th["alpha"] / m}
-    if h1:
-        refit_sig = {e for e in refit_sig if heldout(next(r for r in refitted if r["effect"] == e)) < H1_RATIO}
-    conf = [r for r in refitted if r["effect"] in refit_sig and heldout(r) <= th["cv_confirm_ratio"]]
-    if conf:
-        return "missing_effect"
-    sig = [r for r in rk if r.get("identifiable") and r["p_adjusted"] < th["alpha"]]
-    sig_open = [r for r in sig if r.get("p_refit") is None or r["effect"] in refit_sig]
-    lof_sig = (rec.get("lof") or {}).get("p_value", 1.0) < th["lof_alpha"]
-    return "unexplained" if (lof_sig or sig_open or refit_sig) else "adequate"
+    The record holds, per candidate, its Holm-adjusted score p, identifiability, refit p and held-out
+    ratio, and the lack-of-fit p; that is all ``decide`` reads for the verdict (the directions and the
+    refitted RSS only choose *which* confirmed effect is the top one, which this study does not
+    rebuild: they are given as missing).  Every refit is taken as valid (the record does not say; an
+    invalid refit overrules nothing).  Under the rule before (H1), ``decide`` is called with
+    ``refit_evidence_cv_ratio`` = inf and a held-out ratio that was not computed counted as evidence
+    then; it is passed as a huge finite ratio (evidence, never a confirmation)."""
+    th = {k: v for k, v in th.items() if not k.startswith("_")}
+    if not h1:
+        th["refit_evidence_cv_ratio"] = math.inf
+    scores = [CandidateScore(effect=r["effect"], k=1, p_value=r["p_value"], p_adjusted=r["p_adjusted"],
+                             identifiable=bool(r.get("identifiable")))
+              for r in rec.get("ranking") or [] if r.get("p_adjusted") is not None]
+    nan = float("nan")
+    confirmations = {}
+    for r in rec.get("ranking") or []:
+        if r.get("p_adjusted") is None or r.get("p_refit") is None:
+            continue
+        cv = r.get("cv_error_ratio")
+        if cv is None and not h1:
+            cv = NOT_COMPUTED_BEFORE_H1
+        confirmations[r["effect"]] = {"p_refit": r["p_refit"], "cv_error_ratio": cv, "refit_valid": True,
+                                      "rss_ratio_refit": nan, "cv_median_ratio": nan, "cv_nmad_ratio": nan,
+                                      "cv_nmad": nan, "cv_nmad_baseline": nan}
+    p_lof = (rec.get("lof") or {}).get("p_value", 1.0)
+    lof = {"p_value": p_lof, "significant": p_lof < th["lof_alpha"]}
+    return verdict.decide(scores, confirmations, lof, th)["verdict"]
 
 
 def study() -> dict:
     """The rebuilt first rounds of ``RUNS`` under the rule and under (H1): per run, the check against
     the records and the trials (H1) moves."""
     th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())
+    assert th["refit_evidence_cv_ratio"] == H1_RATIO, "the study's (H1) is the frozen rule's"
     out = {"rule": f"(H1): a refit with held-out ratio >= {H1_RATIO} is no evidence of misfit", "runs": {}}
     for run in RUNS:
         rows = [json.loads(line) for line in
