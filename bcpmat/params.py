@@ -229,6 +229,10 @@ class MaterialParameters:
         if not isinstance(e, Mapping) or not isinstance(e.get("name"), str):
             raise ParameterError(f"{self.name}: an effect must be {{'name': ..., 'parameters': {{...}}}}, got {e!r}")
         e = dict(e)
+        stray = sorted(set(e) - {"name", "parameters", "file"})
+        if stray:   # e.g. a parameter written beside 'parameters' instead of in it: never silently its null value
+            raise ParameterError(f"{self.name}: effect {e['name']!r}: unknown key(s) {', '.join(map(repr, stray))}; "
+                                 "an effect holds 'name', 'parameters' (an object) and optionally 'file'")
         if e.get("file"):
             try:
                 load_effects_file(e["file"])
@@ -364,7 +368,12 @@ class MaterialParameters:
                 raise ParameterError(f"{where}unknown parameter {k!r}; known: {', '.join(BASE_NAMES)}")
             vals[k] = _SPEC[k].parse(raw, where)
         effs = list(d.get("effects", []))
-        return cls(d.get("name", "unnamed"), vals, effs, d.get("notes", ""))
+        try:
+            return cls(d.get("name", "unnamed"), vals, effs, d.get("notes", ""))
+        except ParameterError as exc:   # a value out of range, an effect's parameter: name the file too
+            if not where:
+                raise
+            raise ParameterError(f"{where}{exc}") from None
 
     @classmethod
     def from_json(cls, path: str | Path) -> "MaterialParameters":

@@ -96,3 +96,21 @@ def test_unknown_parameter_name_in_file(table2):
     d["parameters"]["mu_1"] = 1.0
     with pytest.raises(bcpmat.ParameterError, match="unknown parameter 'mu_1'"):
         MaterialParameters.from_dict(d)
+
+
+def test_an_effect_parameter_beside_parameters_is_refused_not_read_as_zero(table2):
+    """A parameter written next to 'parameters' instead of inside it would otherwise leave the
+    effect at its null value (switched off) without a word."""
+    d = table2.to_dict()
+    d["effects"] = [{"name": "pressure_dependent_flow", "alpha_bj": 0.2}]
+    with pytest.raises(bcpmat.ParameterError, match="effect 'pressure_dependent_flow': unknown key.*'alpha_bj'"):
+        MaterialParameters.from_dict(d)
+
+
+def test_a_value_error_from_a_file_names_the_file(table2, tmp_path):
+    d = table2.to_dict()
+    d["parameters"]["mu_I"] = -5.0
+    path = tmp_path / "bad.json"
+    path.write_text(json.dumps(d))
+    with pytest.raises(bcpmat.ParameterError, match=r"bad\.json: .*parameter 'mu_I' = -5"):
+        MaterialParameters.from_json(path)
