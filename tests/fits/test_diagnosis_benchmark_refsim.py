@@ -137,3 +137,24 @@ def test_saturating_pressure_term_is_linear_at_low_and_weaker_at_high_pressure()
                           "compression", 1e-3, x)[0]
     frac = (low[-1] - base[-1]) / (lin[-1] - base[-1])
     assert 0.2 < frac < 0.6
+
+
+def test_rate_locking_is_small_where_the_plans_measure_it():
+    """docs/diagnostics.md, the seventh final run, "Novel effects": the benchmark's rate locking acts on
+    network N (mu_N = 4.2 MPa of Table 2) and on the rate's logarithm, and the plans' Hopkinson records
+    end at strain 0.25-0.5: at the top of the plans' range (c_lock = 0.3) it moves a 3e3 1/s adiabatic
+    compression curve by 0.6 % at strain 0.45 (1.6 % at 0.6, which no Hopkinson record of the plans
+    reaches) and a 1e-3 1/s curve by 0.3 % at 0.6; c_lock = 1 would give 3.6 % at 0.45, 13 % at 0.6."""
+    e = np.array([0.45, 0.6])
+
+    def change(rate, c, adiabatic):
+        s0 = refsim.simulate(refsim.RefMaterial({}), "compression", rate, e, adiabatic=adiabatic)[0]
+        s = refsim.simulate(refsim.RefMaterial({}, {"rate_locking": {"c_lock": c}}), "compression", rate, e,
+                            adiabatic=adiabatic)[0]
+        return 100 * (s / s0 - 1)
+
+    top = change(3e3, 0.3, True)
+    assert 0.5 < top[0] < 0.8 and 1.3 < top[1] < 1.9
+    assert 0.2 < change(1e-3, 0.3, False)[1] < 0.4
+    far = change(3e3, 1.0, True)
+    assert 3.0 < far[0] < 4.2 and 11 < far[1] < 15
