@@ -829,3 +829,60 @@ def test_the_sixth_final_run_so_far_as_the_docs_say():
     assert false == [110015, 110094, 110112, 110115]
     th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())
     assert [x for x in false if heldout_dev.first_round(rows[x], th, True) == "adequate"] == [110115]
+
+
+def test_the_seventh_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The seventh final run": all 206 trials at 39b6216 with rule (H1), the
+    table, the false nulls, what (H1) did, the pressure trials, the detectable misses and the novel
+    effects."""
+    generator, run = _runner()
+    res = RES / "final7"
+    rows = run.load_rows(res)
+    plan = generator.trial_plan("final7")
+    assert sorted(rows) == sorted(p[0] for p in plan)
+    assert {r["commit"][:7] for r in rows.values()} == {"39b6216"}
+    s = run.summarise([rows[p[0]] for p in plan])
+    assert _kn(s["null_false_missing_effect"]) == (2, 120) and _kn(s["null_false_unexplained"]) == (0, 120)
+    assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.002, 0.059]
+    assert _kn(s["detectable_top1"]) == (19, 24) and _kn(s["detectable_wrong_name"]) == (1, 24)
+    assert [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.578, 0.929]
+    assert _kn(s["novel_unexplained"]) == (11, 24) and _kn(s["novel_wrong_name"]) == (5, 24)
+    assert [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.256, 0.672]
+    assert [round(x, 3) for x in s["novel_wrong_name"]["ci95"]] == [0.071, 0.422]
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (11, 18) and _kn(s["novel_detectable_unexplained"]) == (5, 8)
+    assert _kn(s["two_top_in_hidden"]) == (4, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.494, abs=5e-4) and s["n_confirmed"] == 35
+    assert round(s["trial_time_s"]["median"]) == 48 and round(s["trial_time_s"]["median_diagnose"]) == 38
+    assert {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"])) for nt, d in s["per_noise_type"].items()} == {
+        "correlated": ((0, 37), (11, 12)), "mixed": ((1, 25), (5, 6)), "scatter": ((1, 25), (2, 4)),
+        "white": ((0, 33), (1, 2))}
+    on_file = json.loads((res / "summary.json").read_text())
+    assert round(on_file["wall_time_s"]) == 7283 and on_file["n_trials"] == 206
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
+    # false nulls: named by refits the held-out error confirmed
+    false = {x: (r["top_effect"], round(_ranked(r, r["top_effect"])["cv_error_ratio"], 2),
+                 f"{_ranked(r, r['top_effect'])['p_refit']:.1e}")
+             for x, r in rows.items() if r["kind"] == "null" and r["verdict"] != "adequate"}
+    assert false == {120032: ("rate_dependent_modulus", 0.87, "3.4e-07"), 120087: ("pressure_dependent_flow", 0.89, "7.9e-04")}
+    # (H1) acted on three trials
+    h1 = sorted(x for x, r in rows.items() if "did not lower the held-out error" in (r["evidence"] or ""))
+    assert h1 == [120012, 120120, 120167] and all(rows[x]["verdict"] == "adequate" for x in h1)
+    assert rows[120012]["detectable"] and not rows[120120]["detectable"] and rows[120167]["kind"] == "two"
+    # the pressure terms: every detectable one named
+    press = [(r["verdict"], r["top_effect"]) for r in rows.values()
+             if r["kind"] == "alt" and r["hidden"][0][0] == "pressure_saturating" and r["detectable"]]
+    assert press == [("missing_effect", "pressure_dependent_flow")] * 6
+    miss = {x: (r["hidden"][0][0], r["verdict"], r["top_effect"]) for x, r in rows.items()
+            if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
+    assert miss == {120012: ("arrhenius_flow", "adequate", None), 120030: ("maxwell_network", "adequate", None),
+                    120104: ("arrhenius_flow", "adequate", None), 120125: ("maxwell_network", "missing_effect", "second_flow_process"),
+                    120146: ("arrhenius_flow", "unexplained", None)}
+    by = s["novel_by_effect"]
+    assert (by["mullins_damage"]["unexplained"], by["back_stress"]["unexplained"], by["rate_locking"]["unexplained"]) == (7, 4, 0)
+    assert (by["back_stress"]["missing_effect"], by["back_stress"]["adequate"], by["rate_locking"]["adequate"]) == (3, 1, 7)
+    named = {x: r["top_effect"] for x, r in rows.items() if r["kind"] == "novel" and r["verdict"] == "missing_effect"}
+    assert set(named.values()) == {"yield_evolution"} and len(named) == 5
+    lock = [r["clean_misfit_over_noise"] for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking"
+            and r["verdict"] == "adequate"]
+    assert round(min(lock), 2) == 0.03 and round(max(lock), 2) == 0.74
