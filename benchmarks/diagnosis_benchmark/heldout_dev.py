@@ -47,16 +47,16 @@ def first_round(rec: dict, th: dict, h1: bool) -> str:
     invalid refit overrules nothing).  Under the rule before (H1), ``decide`` is called with
     ``refit_evidence_cv_ratio`` = inf and a held-out ratio that was not computed counted as evidence
     then; it is passed as a huge finite ratio (evidence, never a confirmation)."""
-    th = {k: v for k, v in th.items() if not k.startswith("_")}
     if not h1:
-        th["refit_evidence_cv_ratio"] = math.inf
-    scores = [CandidateScore(effect=r["effect"], k=1, p_value=r["p_value"], p_adjusted=r["p_adjusted"],
-                             identifiable=bool(r.get("identifiable")))
-              for r in rec.get("ranking") or [] if r.get("p_adjusted") is not None]
+        th = {**th, "refit_evidence_cv_ratio": math.inf}
     nan = float("nan")
-    confirmations = {}
+    scores, confirmations = [], {}
     for r in rec.get("ranking") or []:
-        if r.get("p_adjusted") is None or r.get("p_refit") is None:
+        if r.get("p_adjusted") is None:
+            continue
+        scores.append(CandidateScore(effect=r["effect"], k=1, p_value=r["p_value"], p_adjusted=r["p_adjusted"],
+                                     identifiable=bool(r.get("identifiable"))))
+        if r.get("p_refit") is None:
             continue
         cv = r.get("cv_error_ratio")
         if cv is None and not h1:
@@ -72,7 +72,7 @@ def first_round(rec: dict, th: dict, h1: bool) -> str:
 def study() -> dict:
     """The rebuilt first rounds of ``RUNS`` under the rule and under (H1): per run, the check against
     the records and the trials (H1) moves."""
-    th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())
+    th = verdict.load_thresholds()
     assert th["refit_evidence_cv_ratio"] == H1_RATIO, "the study's (H1) is the frozen rule's"
     out = {"rule": f"(H1): a refit with held-out ratio >= {H1_RATIO} is no evidence of misfit", "runs": {}}
     for run in RUNS:

@@ -12,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fits.diagnostics import load_thresholds
+
 ROOT = Path(__file__).resolve().parents[2]
 RES = ROOT / "benchmarks" / "results" / "diagnostics_v2"
 sys.path.insert(0, str(ROOT / "benchmarks" / "diagnosis_benchmark"))
@@ -43,6 +45,23 @@ def summary():
     assert sorted(rows) == sorted(p[0] for p in plan)                       # 170 trials, none missing
     assert {r["commit"][:7] for r in rows.values()} == {"2adb7c9"}
     return run.summarise([rows[p[0]] for p in plan])
+
+
+def _complete_run(folder: str, commit: str):
+    """A complete final run: every trial of its plan, all at ``commit``, summarised by the runner's
+    own code, and its ``summary.json`` agreeing with that summary.  Returns (rows, summary, on_file)."""
+    generator, run = _runner()
+    res = RES / folder
+    rows = run.load_rows(res)
+    plan = generator.trial_plan(folder)
+    assert sorted(rows) == sorted(p[0] for p in plan)
+    assert {r["commit"][:7] for r in rows.values()} == {commit}
+    s = run.summarise([rows[p[0]] for p in plan])
+    on_file = json.loads((res / "summary.json").read_text())
+    assert on_file["n_trials"] == len(plan)
+    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
+        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
+    return rows, s, on_file
 
 
 def _kn(x):
@@ -663,13 +682,8 @@ def test_the_excess_rule_development_study_as_the_docs_say():
 def test_the_fifth_final_run_as_the_docs_say():
     """docs/diagnostics.md "The fifth final run": all 206 trials at 1f20ead, the table, what (V1) did,
     the false nulls, the five detectable misses and the novel effects."""
-    generator, run = _runner()
-    res = RES / "final5"
-    rows = run.load_rows(res)
-    plan = generator.trial_plan("final5")
-    assert sorted(rows) == sorted(p[0] for p in plan)
-    assert {r["commit"][:7] for r in rows.values()} == {"1f20ead"}
-    s = run.summarise([rows[p[0]] for p in plan])
+    rows, s, on_file = _complete_run("final5", "1f20ead")
+    run = _runner()[1]
     assert _kn(s["null_false_missing_effect"]) == (2, 120) and _kn(s["null_false_unexplained"]) == (4, 120)
     assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.019, 0.106]
     assert _kn(s["detectable_top1"]) == (18, 23) and _kn(s["detectable_wrong_name"]) == (0, 23)
@@ -680,10 +694,7 @@ def test_the_fifth_final_run_as_the_docs_say():
     assert _kn(s["two_top_in_hidden"]) == (4, 8)
     assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.421, abs=5e-4) and s["n_confirmed"] == 30
     assert round(s["trial_time_s"]["median"]) == 42 and round(s["trial_time_s"]["median_diagnose"]) == 34
-    on_file = json.loads((res / "summary.json").read_text())
     assert round(on_file["wall_time_s"]) == 6599 and on_file["n_trials"] == 206
-    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
-        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
     # (V1): the ten trials with an unexplained second round
     rem = {x: r for x, r in rows.items() if r["remainder"] and r["remainder"]["verdict"] == "unexplained"}
     kept = {x: round(r["remainder"]["excess_left"], 2) for x, r in rem.items() if r["verdict"] == "missing_effect"}
@@ -827,7 +838,7 @@ def test_the_sixth_final_run_so_far_as_the_docs_say():
     assert sorted(v for v in press.values() if v[2]) == [("missing_effect", "pressure_dependent_flow", True)] * 3
     false = sorted(x for x, r in rows.items() if r["kind"] == "null" and r["verdict"] != "adequate")
     assert false == [110015, 110094, 110112, 110115]
-    th = json.loads((ROOT / "fits" / "diagnostics" / "thresholds.json").read_text())
+    th = load_thresholds()
     assert [x for x in false if heldout_dev.first_round(rows[x], th, True) == "adequate"] == [110115]
 
 
@@ -835,13 +846,7 @@ def test_the_seventh_final_run_as_the_docs_say():
     """docs/diagnostics.md "The seventh final run": all 206 trials at 39b6216 with rule (H1), the
     table, the false nulls, what (H1) did, the pressure trials, the detectable misses and the novel
     effects."""
-    generator, run = _runner()
-    res = RES / "final7"
-    rows = run.load_rows(res)
-    plan = generator.trial_plan("final7")
-    assert sorted(rows) == sorted(p[0] for p in plan)
-    assert {r["commit"][:7] for r in rows.values()} == {"39b6216"}
-    s = run.summarise([rows[p[0]] for p in plan])
+    rows, s, on_file = _complete_run("final7", "39b6216")
     assert _kn(s["null_false_missing_effect"]) == (2, 120) and _kn(s["null_false_unexplained"]) == (0, 120)
     assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.002, 0.059]
     assert _kn(s["detectable_top1"]) == (19, 24) and _kn(s["detectable_wrong_name"]) == (1, 24)
@@ -856,10 +861,7 @@ def test_the_seventh_final_run_as_the_docs_say():
     assert {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"])) for nt, d in s["per_noise_type"].items()} == {
         "correlated": ((0, 37), (11, 12)), "mixed": ((1, 25), (5, 6)), "scatter": ((1, 25), (2, 4)),
         "white": ((0, 33), (1, 2))}
-    on_file = json.loads((res / "summary.json").read_text())
     assert round(on_file["wall_time_s"]) == 7283 and on_file["n_trials"] == 206
-    for k in ("null_false_either", "detectable_top1", "novel_unexplained", "confusion"):
-        assert on_file[k] == json.loads(json.dumps(s[k], default=float)), k
     # false nulls: named by refits the held-out error confirmed
     false = {x: (r["top_effect"], round(_ranked(r, r["top_effect"])["cv_error_ratio"], 2),
                  f"{_ranked(r, r['top_effect'])['p_refit']:.1e}")
