@@ -17,7 +17,11 @@ A held-out curve the refitted model cannot run on gets no NMAD (NaN) and is list
     no extra model runs.  Measured to be unreliable when the model has weakly identified
     parameters (e.g. e1, e2 of eq. 7 when one rate group is left out: held-out errors 3x too high).
 
-Groups are rates (leave-one-rate-out, 0.1 decade) when the set has >= 3 rate groups, otherwise tests.
+Groups are test conditions (leave-one-condition-out: mode, thermal condition, nominal rate to 0.1
+decade and temperature to 1 K, replicate specimens together) when the set has >= 3 of them, otherwise
+tests.  Until the eighth final run they were rates: leaving a rate out then left out every test of a
+temperature series run at that one rate, and a temperature effect could never predict better on
+held-out data (docs/diagnostics.md, section 9).
 """
 from __future__ import annotations
 
@@ -28,7 +32,7 @@ from fits.calibrate import Calibration, default_bounds
 from fits.diagnostics.problem import DiagnosisError, ModelEval, Problem
 from fits.objective import nmad, set_score
 
-__all__ = ["fit_model", "evaluate_model", "cv_nmad", "cv_groups"]
+__all__ = ["fit_model", "evaluate_model", "cv_nmad", "cv_groups", "trimmed_ratio"]
 
 
 def _steps(P):
@@ -69,10 +73,41 @@ def fit_model(P: Problem, name: str, start: MaterialParameters, free, bounds=Non
 
 
 def cv_groups(P: Problem, by: str = "auto") -> dict:
+    """Held-out groups {label: curve indices}: ``auto`` = conditions when there are >= 3, else tests."""
     if by == "auto":
-        g = P.groups("rate")
+        g = P.groups("condition")
         return g if len(g) >= 3 else P.groups("test")
     return P.groups(by)
+
+
+def trimmed_ratio(with_effect, without) -> float:
+    """The held-out error ratio of a candidate over its groups, robust to one group either way.
+
+    ``with_effect`` / ``without``: per group, the mean held-out NMAD with and without the effect.
+    With three or more groups, the group where the effect gains most (lowest ratio) and the one where
+    it loses most are set aside, and the ratio is sum(with) / sum(without) over the rest (with three
+    groups: the middle group's ratio, the median); with fewer, over all.  Groups without a finite
+    positive baseline error are skipped; a group the candidate cannot predict (infinite) is the worst
+    one, and a second such group makes the ratio infinite.  NaN when no group is left.
+
+    Why trimmed: the effect's gain must show in more than one held-out group (a parameter only one
+    group constrains keeps the full fit's value when that group is left out, so its one group looks
+    predicted); and unlike the median, an effect that lowers the error in two groups of seven - a
+    temperature dependence in a campaign with two tests off room temperature - is not outvoted by
+    the groups it does not touch."""
+    a = np.asarray(with_effect, float)
+    b = np.asarray(without, float)
+    ok = np.isfinite(b) & (b > 0) & ~np.isnan(a)
+    a, b = a[ok], b[ok]
+    if a.size == 0:
+        return float("nan")
+    if a.size >= 3:
+        r = a / b
+        order = np.argsort(r, kind="stable")
+        keep = np.ones(a.size, bool)
+        keep[order[0]] = keep[order[-1]] = False
+        a, b = a[keep], b[keep]
+    return float(np.sum(a) / np.sum(b)) if np.all(np.isfinite(a)) else float("inf")
 
 
 def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max_nfev: int = 20) -> dict:

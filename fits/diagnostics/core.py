@@ -24,7 +24,7 @@ import numpy as np
 from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters
 from fits.diagnostics.catalogue import catalogue as _catalogue, get_entry as _get_entry
-from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model
+from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model, trimmed_ratio
 from fits.diagnostics.noise import orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, Problem
 from fits.diagnostics.ranking import analyse
@@ -220,24 +220,30 @@ def _start_for(entry, base_params, psi_hat):
 def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
     """Refit and held-out figures of a candidate model against the baseline.
 
-    ``cv_error_ratio`` (the decision figure, also ``cv_median_ratio``) is the median over the
-    held-out groups of (group's held-out NMAD with the effect) / (without): robust to one group
-    whose held-out prediction the effect cannot make (an effect seen in a single test is
-    unconstrained when that test is left out).  ``cv_nmad_ratio`` is the pooled ratio of the
-    weighted-mean CV NMADs, reported only: as a decision figure (the smaller of the two) it was
-    tried on the development trials and confirmed a second flow process on a null, through the one
-    Hopkinson curve whose held-out refit keeps the full fit's values of parameters nothing else
-    constrains (pooled 0.86, median 1.01).
-    A held-out curve the candidate cannot predict makes both infinite.  The likelihood-ratio test is
+    ``cv_error_ratio`` (the decision figure, also ``cv_trimmed_ratio``) is
+    :func:`~fits.diagnostics.confirm.trimmed_ratio` over the held-out groups of the groups' mean
+    held-out NMADs with and without the effect: the gain must show beyond the one group where it is
+    largest (a parameter only one group constrains keeps the full fit's value when that group is left
+    out: a second flow process seen in one Hopkinson curve), and it is not outvoted by groups the
+    effect does not touch (the median over groups, ``cv_median_ratio``, its decision figure until the
+    eighth final run, was: a temperature dependence seen in two conditions of seven).
+    ``cv_nmad_ratio`` is the pooled ratio of the weighted-mean CV NMADs, reported only: as a decision
+    figure (the smaller of it and the median) it was tried on the development trials and confirmed a
+    second flow process on a null through that Hopkinson curve (pooled 0.86, median 1.01).
+    A held-out curve the candidate cannot predict makes its group infinite.  The likelihood-ratio test is
     ``Analysis.lr_test`` (fitted noise, bootstrap-calibrated)."""
-    ratios = []
+    ratios, with_g, without_g = [], [], []
     for label, ids in cvb["groups"].items():
         a = np.mean([cvm["per_curve"][t] for t in ids])
         b = np.mean([cvb["per_curve"][t] for t in ids])
         if np.isfinite(b) and b > 0:
             # a group the candidate cannot predict (its refit fails there) counts against it
-            ratios.append(a / b if np.isfinite(a) else math.inf)
+            a = a if np.isfinite(a) else math.inf
+            ratios.append(a / b)
+            with_g.append(a)
+            without_g.append(b)
     med = float(np.median(ratios)) if ratios else float("nan")
+    trimmed = trimmed_ratio(with_g, without_g)
     pooled = (math.inf if cvm["failed"] else cvm["cv_nmad"] / cvb["cv_nmad"]) if cvb["cv_nmad"] > 0 else float("nan")
     out = an.lr_test(P, M, effect)
     ob, om = base.fit_info.get("objective"), M.fit_info.get("objective")
@@ -249,7 +255,7 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
                    note=f"the refit ended above the baseline's objective ({om:.4g} > {ob:.4g}): not better")
     out.setdefault("refit_valid", True)
     out.update({"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
-                "cv_error_ratio": med, "cv_median_ratio": med, "cv_nmad_ratio": pooled,
+                "cv_error_ratio": trimmed, "cv_trimmed_ratio": trimmed, "cv_median_ratio": med, "cv_nmad_ratio": pooled,
                 "group_ratios": ratios, "cv_per_curve": cvm["per_curve"], "n_params": M.n_params,
                 "values": {n: M.params.all_values()[n] for n in M.free if n not in base.free}})
     return out

@@ -160,13 +160,25 @@ class Problem:
 
         return set_score(self.nmad_table(pred), [c.weight for c in self.curves])
 
-    def groups(self, by: str = "rate") -> dict[str, list[int]]:
-        """Cross-validation groups (curve indices): by nominal rate (0.1 decade) or by test."""
+    def groups(self, by: str = "condition") -> dict[str, list[int]]:
+        """Cross-validation groups (curve indices): by test condition, by nominal rate or by test.
+
+        ``condition``: mode, thermal condition, nominal rate (0.1 decade) and temperature (1 K) - the
+        specimens of a replicate group always together, under its first curve's condition;
+        ``rate``: nominal rate rounded to 0.1 decade; ``test``: one curve each."""
         if by == "test":
             return {c.test_id: [k] for k, c in enumerate(self.curves)}
+        if by not in ("rate", "condition"):
+            raise ValueError(f"unknown cross-validation grouping {by!r}; expected 'condition', 'rate' or 'test'")
         g: dict[str, list[int]] = {}
+        first_of_replicates: dict[str, str] = {}
         for k, c in enumerate(self.curves):
-            g.setdefault(f"{10 ** round(math.log10(c.strain_rate_1_per_s), 1):.3g} 1/s", []).append(k)
+            label = f"{10 ** round(math.log10(c.strain_rate_1_per_s), 1):.3g} 1/s"
+            if by == "condition":
+                label = f"{c.mode} {label} {c.temperature_K:.0f} K {c.thermal}"
+                if c.replicate_group:
+                    label = first_of_replicates.setdefault(c.replicate_group, label)
+            g.setdefault(label, []).append(k)
         return g
 
 

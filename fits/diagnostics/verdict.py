@@ -32,7 +32,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       only chooses what to refit);
     * confirmed = refitted candidates whose nonlinear likelihood-ratio test after the refit (F on the
       whitened RSS) has p < ``alpha`` / (number refitted) (Bonferroni) and whose cross-validated error
-      ratio (median over held-out groups of held-out NMAD with / without the effect,
+      ratio (held-out NMAD with / without the effect over the held-out groups, without the group
+      where the effect gains most and the one where it loses most: ``confirm.trimmed_ratio``,
       ``core._confirmation``) is <= ``cv_confirm_ratio``;
     * ``missing_effect`` if any is confirmed: the top effect is the confirmed one whose refit lowers
       the whitened residual sum of squares most (the nonlinear likelihood-ratio ordering); another
@@ -89,7 +90,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                    evidence=(f"score test p = {top.p_value:.3g} (Holm-adjusted {top.p_adjusted:.3g}); refitted, "
                              f"likelihood-ratio p = {confirmations[top.effect]['p_refit']:.3g}; "
                              f"the whitened residual sum of squares falls to {rss_top:.2f} x and the held-out error to {rt:.2f} x "
-                             f"the baseline's (median over held-out groups {confirmations[top.effect]['cv_median_ratio']:.2f} x; "
+                             f"the baseline's (over the held-out groups without the best and the worst; median {confirmations[top.effect]['cv_median_ratio']:.2f} x; "
                              f"pooled {confirmations[top.effect]['cv_nmad_ratio']:.2f} x: weighted-mean CV NMAD "
                              f"{confirmations[top.effect]['cv_nmad']:.2f} % vs "
                              f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %)"))
