@@ -49,7 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import refsim  # noqa: E402
 
-__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_FINAL8", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
            "baseline_params"]
 
 #: alternative generating forms -> the catalogue effect that should be named
@@ -63,6 +63,12 @@ NOVEL = ("mullins_damage", "rate_locking", "back_stress")
 #: a fourth novel effect, added after the fourth final run (plan ``novel_supplement`` only; the plans
 #: above draw from ``NOVEL``): a rate-dependent hardening that acts inside the tested strain range
 NOVEL_SUPPLEMENT = ("rate_network_hardening",)
+#: the novel effects of plan ``final8``: ``rate_locking`` (locking of network N, 4 MPa on Table 2) is
+#: replaced by ``rate_hardening``, a strain hardening of the flow resistance whose slope grows with the
+#: rate: the seventh final run's rate locking was invisible in 7 of 8 trials (clean misfit 0.03-0.74 x
+#: the noise; it moves a Hopkinson curve by 0.6 % where the records end), so it measured the generator,
+#: not the method
+NOVEL_FINAL8 = ("mullins_damage", "rate_hardening", "back_stress")
 #: the pressure form of plan ``final6`` on: after the fifth final run the catalogue's
 #: ``pressure_dependent_flow`` took the Bowden-Jukes form tau - alpha p of ``pressure_additive``, so the
 #: benchmark hides a form that differs from it (a pressure coefficient that falls as the pressure grows);
@@ -136,6 +142,8 @@ def _magnitude(rng, name):
         d["rate_network_hardening"] = {"n_h": u(0.02, 0.06)}
     if name == "pressure_saturating":    # likewise (plan final6 on)
         d[name] = {"alpha_s": u(0.12, 0.3), "p_s": 10 ** u(math.log10(5e6), math.log10(4e7))}
+    if name == "rate_hardening":         # likewise (plan final8): 3.4-9.2 % at 0.1 1/s, 7.7-20 % at 3e3 1/s (Table 2, eps 0.8 / 0.4)
+        d[name] = {"H_r": u(0.03, 0.08)}
     return d[name]
 
 
@@ -260,7 +268,7 @@ def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) ->
     elif kind == "alt":
         hidden = [effect or str(rng.choice(sorted(ALT)))]
     elif kind == "novel":
-        hidden = [effect or str(rng.choice(NOVEL))]
+        hidden = [effect or str(rng.choice(NOVEL))]     # the plans give the effect (``final8``: NOVEL_FINAL8)
     elif kind == "two":
         pool = ["yield_rational", effect or "pressure_additive", "network_exp_temperature", "eyring_beta",
                 "beta_rising", "maxwell_network", "arrhenius_flow"]
@@ -399,13 +407,17 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     fit (``remainder_excess_ratio``; frozen before it was run, docs/diagnostics.md).  ``final6``: the
     final3 plan on seeds 110000+ with ``ALT_FINAL6`` (the hidden pressure form ``pressure_saturating``,
     also in the two-hidden pool), after the catalogue's pressure effect took the Bowden-Jukes form.
-    ``final7``: the final6 plan on seeds 120000+, for rule (H1) of the verdict (frozen before it is run)."""
+    ``final7``: the final6 plan on seeds 120000+, for rule (H1) of the verdict (frozen before it is run).
+    ``final8``: the final6 plan on seeds 130000+ with the novel effects ``NOVEL_FINAL8`` (rate hardening
+    instead of rate locking), for the held-out confirmation by conditions and the trimmed ratio (frozen
+    before it is run)."""
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which in ("final6", "final7"):
-        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in NOVEL] * 8
+    if which in ("final6", "final7", "final8"):
+        novel = NOVEL_FINAL8 if which == "final8" else NOVEL
+        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in novel] * 8
                  + ["two:pressure_saturating"] * 8)
-        seed0 = {"final6": 110000, "final7": 120000}[which]
+        seed0 = {"final6": 110000, "final7": 120000, "final8": 130000}[which]
     elif which in ("final3", "final4", "final5"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final3": 80000, "final4": 90000, "final5": 100000}[which]

@@ -60,6 +60,7 @@ EFFECTS = {
     "rate_locking": ("c_lock",),                    # locking stretch of N falls with log rate: 1 + (lam_L - 1)/(1 + c log10(1 + d/1e-3))
     "back_stress": ("H_b", "A_b"),                  # Armstrong-Frederick kinematic back stress in network I
     "rate_network_hardening": ("n_h",),             # mu_N (1 + d/1e-4)^n_h: network N stiffens with the rate
+    "rate_hardening": ("H_r",),                     # flow resistance x (1 + H_r eps_p log10(1 + d/1e-4)): hardening grows with the rate
 }
 
 
@@ -263,6 +264,8 @@ class _Model:
         if "arrhenius_flow" in e:
             ft *= math.exp(e["arrhenius_flow"]["A_arr"] * (v["theta0"] / theta - 1.0))
         s = self.f_eps(eps_p) * ft * v["tau_hat"]
+        if "rate_hardening" in e:     # a strain hardening of the flow resistance whose slope grows with log rate
+            s *= 1.0 + e["rate_hardening"]["H_r"] * eps_p * math.log10(1.0 + d / 1e-4)
         pressure = -ax / 3.0                          # -tr(sigma)/3, sigma_22 = sigma_33 = 0
         gd = self.flow_rate(tau_eff, s, pressure) if tau_eff > 0 else 0.0
         dlnlp = gd * a1 / tau_eff if tau_eff > 0 else 0.0

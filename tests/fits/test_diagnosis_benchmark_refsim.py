@@ -158,3 +158,27 @@ def test_rate_locking_is_small_where_the_plans_measure_it():
     assert 0.2 < change(1e-3, 0.3, False)[1] < 0.4
     far = change(3e3, 1.0, True)
     assert 3.0 < far[0] < 4.2 and 11 < far[1] < 15
+
+
+def test_rate_hardening_acts_where_the_plans_measure_it():
+    """docs/diagnostics.md, "Novel effects" (plan ``final8``): the rate hardening multiplies the flow
+    resistance by 1 + H_r eps_p log10(1 + d/1e-4), so it vanishes at yield and at 1e-4 1/s and grows with
+    the plastic strain and the log rate.  At the bottom of the plan's range (H_r = 0.03) it moves a Table 2
+    compression curve (isothermal to strain 0.8) by 3.4 % at 0.1 1/s and 1.8 % at 1e-2 1/s, a 3e3 1/s
+    adiabatic one (to 0.4) by 7.7 %, and a 1e-4 1/s one by 0.14 %; at the top (0.08) by 9.2, 4.8, 20 and
+    0.4 %: a rate x strain interaction that no rate sensitivity m and no strain-only hardening can make
+    at the quasi-static rates."""
+    def change(rate, emax, adiabatic, H):
+        e = np.linspace(0.005, emax, 30)
+        s0 = refsim.simulate(refsim.RefMaterial({}), "compression", rate, e, adiabatic=adiabatic)[0]
+        s = refsim.simulate(refsim.RefMaterial({}, {"rate_hardening": {"H_r": H}}), "compression", rate, e,
+                            adiabatic=adiabatic)[0]
+        d = 100 * (s / s0 - 1)
+        assert abs(d[0]) < 0.05            # at yield (eps_p ~ 0) nothing
+        return float(np.max(np.abs(d)))
+
+    assert 3.0 < change(1e-1, 0.8, False, 0.03) < 4.0
+    assert 1.5 < change(1e-2, 0.8, False, 0.03) < 2.1
+    assert change(1e-4, 0.8, False, 0.03) < 0.3
+    assert 6.5 < change(3e3, 0.4, True, 0.03) < 8.7
+    assert 8.0 < change(1e-1, 0.8, False, 0.08) < 10.5

@@ -600,7 +600,8 @@ def test_the_novel_supplement_as_the_docs_say():
 
 
 @pytest.mark.parametrize("plan,folder", [("final3", "final3"), ("final4", "final4"), ("quick", "quick"),
-                                         ("novel_supplement", "novel_supplement"), ("final", "")])
+                                         ("novel_supplement", "novel_supplement"), ("final", ""),
+                                         ("final7", "final7")])
 def test_the_generator_still_draws_every_recorded_trial(plan, folder):
     """The committed results stay reproducible: the generator at this commit draws, for every recorded
     seed, the trial the run recorded (its one-line description: hidden effect and magnitudes, design,
