@@ -889,3 +889,27 @@ def test_the_seventh_final_run_as_the_docs_say():
     lock = [r["clean_misfit_over_noise"] for r in rows.values() if r["kind"] == "novel" and r["hidden"][0][0] == "rate_locking"
             and r["verdict"] == "adequate"]
     assert round(min(lock), 2) == 0.03 and round(max(lock), 2) == 0.74
+
+
+def test_the_conditions_development_study_as_the_docs_say():
+    """docs/diagnostics.md "Held-out groups by condition: a development study on the seventh final run":
+    19 trials of the seventh final run diagnosed again at c9ae39b, paired with their records (the study's
+    summary.json is what conditions_dev.study() builds from the two trials.jsonl)."""
+    import conditions_dev
+
+    s = conditions_dev.study()
+    assert json.loads((RES / "conditions_dev" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    assert s["n"] == 19 and s["commit"] == ["c9ae39b"]
+    assert s["correct"] == {"alt": [0, 2, 2], "novel": [9, 9, 14], "null": [0, 1, 2], "two": [1, 1, 1]}
+    assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
+        120012: ("adequate", "temperature_dependent_flow"), 120032: ("rate_dependent_modulus", "unexplained"),
+        120087: ("pressure_dependent_flow", "adequate"), 120146: ("unexplained", "temperature_dependent_flow")}
+    rows = {r["seed"]: r for r in (json.loads(x) for x in (RES / "conditions_dev" / "trials.jsonl").read_text().splitlines())}
+    assert round(_ranked(rows[120012], "temperature_dependent_flow")["cv_error_ratio"], 3) == 0.275
+    assert round(_ranked(rows[120146], "temperature_dependent_flow")["cv_error_ratio"], 2) == 0.58
+    assert round(_ranked(rows[120087], "pressure_dependent_flow")["cv_error_ratio"], 2) == 1.05
+    r32 = _ranked(rows[120032], "rate_dependent_modulus")
+    assert f"{r32['p_refit']:.1e}" == "3.9e-05" and round(r32["cv_error_ratio"], 2) == 0.99
+    before = sum(p["diagnose_s_before"] for p in s["trials"].values())
+    after = sum(p["diagnose_s_after"] for p in s["trials"].values())
+    assert (round(before), round(after)) == (1873, 1724)
