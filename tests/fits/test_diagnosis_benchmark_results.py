@@ -913,3 +913,38 @@ def test_the_conditions_development_study_as_the_docs_say():
     before = sum(p["diagnose_s_before"] for p in s["trials"].values())
     after = sum(p["diagnose_s_after"] for p in s["trials"].values())
     assert (round(before), round(after)) == (1873, 1724)
+
+
+def test_the_eighth_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The eighth final run": all 206 trials at f19f485 (held-out confirmation by
+    conditions, trimmed ratio; novel rate hardening), the table, the false nulls, the misses and the
+    novel effects."""
+    rows, s, on_file = _complete_run("final8", "f19f485")
+    assert _kn(s["null_false_missing_effect"]) == (1, 120) and _kn(s["null_false_unexplained"]) == (1, 120)
+    assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.002, 0.059]
+    assert _kn(s["detectable_top1"]) == (22, 27) and _kn(s["detectable_wrong_name"]) == (1, 27)
+    assert [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.619, 0.937]
+    assert _kn(s["novel_unexplained"]) == (16, 24) and _kn(s["novel_wrong_name"]) == (2, 24)
+    assert [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.447, 0.844]
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (16, 19)
+    assert _kn(s["two_top_in_hidden"]) == (5, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.428, abs=5e-4) and s["n_confirmed"] == 35
+    assert round(s["trial_time_s"]["median"]) == 38 and round(s["trial_time_s"]["median_diagnose"]) == 30
+    assert round(on_file["wall_time_s"]) == 6554 and on_file["n_trials"] == 206
+    false = {x: (r["verdict"], r["top_effect"]) for x, r in rows.items() if r["kind"] == "null" and r["verdict"] != "adequate"}
+    assert false == {130072: ("unexplained", None), 130187: ("missing_effect", "network_temperature")}
+    assert round(rows[130072]["lof"]["p_value"], 4) == 0.004
+    assert round(_ranked(rows[130187], "network_temperature")["cv_error_ratio"], 2) == 0.58
+    miss = {x: (r["hidden"][0][0], r["verdict"], r["top_effect"]) for x, r in rows.items()
+            if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
+    assert miss == {130042: ("yield_rational", "unexplained", None), 130061: ("eyring_beta", "adequate", None),
+                    130082: ("yield_rational", "unexplained", None), 130125: ("maxwell_network", "unexplained", None),
+                    130139: ("maxwell_network", "missing_effect", "second_flow_process")}
+    arr = [r["correct"] for r in rows.values() if r["kind"] == "alt" and r["hidden"][0][0] == "arrhenius_flow" and r["detectable"]]
+    assert arr == [True] * 5
+    by = s["novel_by_effect"]
+    assert (by["back_stress"]["unexplained"], by["mullins_damage"]["unexplained"], by["rate_hardening"]["unexplained"]) == (8, 6, 2)
+    assert by["rate_hardening"]["adequate"] == 5
+    hard = [r["clean_misfit_over_noise"] for r in rows.values() if r["kind"] == "novel"
+            and r["hidden"][0][0] == "rate_hardening" and r["verdict"] == "adequate"]
+    assert round(min(hard), 2) == 0.12 and round(max(hard), 2) == 0.76
