@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import time
+import warnings
 from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,7 +29,7 @@ import pandas as pd
 import bcpmat
 from bcpmat.jsonable import write_json
 from bcpmat.errors import BcpError
-from bcpmat.pool import process_pool
+from bcpmat.pool import OwnedPool
 from bcpmat.params import MaterialParameters
 from fits.objective import curve_residual, nmad, rmse, set_score
 from fits.simulate import SimulationError, simulate_curve
@@ -216,10 +217,8 @@ class Calibration:
             self.weights[tid] = float(w)
         if not any(w > 0 for w in self.weights.values()):
             raise CalibrationError("all curve weights are zero")
-        self._own_executor = None
-        if executor is None and workers > 1:
-            executor = self._own_executor = process_pool(workers)
-        self.executor = executor
+        self._pool = OwnedPool(executor, workers)
+        self.executor = self._pool.executor
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.resume = resume
         self.progress = int(progress)
@@ -295,12 +294,13 @@ class Calibration:
             kws.setdefault("x_scale", "jac")
             kws.setdefault("diff_step", 1e-6)
         try:
-            mres = lmfit.minimize(self.residual, lmp, method=method, **kws)
+            with warnings.catch_warnings():
+                # lmfit takes the square root of a covariance diagonal that may be negative; the
+                # parameter then has no standard error, which the fit's warnings say (parameter_warnings)
+                warnings.filterwarnings("ignore", category=RuntimeWarning, module="lmfit")
+                mres = lmfit.minimize(self.residual, lmp, method=method, **kws)
         finally:
-            if self._own_executor is not None:
-                self._own_executor.shutdown()
-                self._own_executor = None
-                self.executor = None
+            self.executor = self._pool.release()
         params = self.material_parameters(mres.params)
         return self.summarise(params, mres, time.perf_counter() - t0)
 

@@ -129,6 +129,7 @@ def _run_diagnose(args) -> int:
     from bcpmat.params import MaterialParameters
 
     from .diagnostics import diagnose
+    from .diagnostics.verdict import p_eq, p_text
     from .testset import load_testset
 
     for f in args.effects_file:
@@ -152,7 +153,7 @@ def _run_diagnose(args) -> int:
     print("ranking:")
     for r in d.ranking():
         cv = r["cv_error_ratio"]
-        print(f"  {r['effect']:<26s} p = {r['p_value']:.3g} (Holm {r['p_adjusted']:.3g})"
+        print(f"  {r['effect']:<26s} p {p_eq(r['p_value'])} (Holm {p_text(r['p_adjusted'])})"
               + (f", CV error ratio {cv:.3f}" if cv is not None else "")
               + ("" if r["identifiable"] else "  [not identifiable from these tests]"))
     print("waterfall:")

@@ -52,7 +52,7 @@ import pandas as pd
 from bcpmat.jsonable import write_json
 from bcpmat.errors import BcpError
 from bcpmat.params import MaterialParameters, ParameterError
-from bcpmat.pool import process_pool
+from bcpmat.pool import OwnedPool
 from fits.adhesion import SearchSettings
 from fits.calibrate import FAIL_RESIDUAL, Calibration, CalibrationError, default_bounds, evaluate, parameter_warnings
 from fits.impact_testset import ImpactTarget, ImpactTestSet
@@ -405,10 +405,8 @@ class ImpactCalibration:
             self.curve_cal = Calibration(curves, start, self.free, bounds=self.bounds, weights=curve_weights,
                                          n_steps=n_steps)
         self.curve_std = float(curve_std)
-        self._own_executor = None
-        if executor is None and workers > 1:
-            executor = self._own_executor = process_pool(workers)
-        self.executor = executor
+        self._pool = OwnedPool(executor, workers)
+        self.executor = self._pool.executor
         self.checkpoint = Path(checkpoint) if checkpoint else None
         self.resume = resume
         self.progress = int(progress)
@@ -587,10 +585,7 @@ class ImpactCalibration:
             res = self.summarise(params, mres, time.perf_counter() - t0)
             res.scale_covar = factor
         finally:
-            if self._own_executor is not None:
-                self._own_executor.shutdown()
-                self._own_executor = None
-                self.executor = None
+            self.executor = self._pool.release()
         return res
 
     def summarise(self, params: MaterialParameters, mres, elapsed: float = 0.0) -> ImpactFitResult:

@@ -15,48 +15,18 @@ this script pairs each with its record in ``final7/`` and writes ``summary.json`
 """
 from __future__ import annotations
 
-import json
-from pathlib import Path
+from paired import RES, study as paired_study, write
 
-ROOT = Path(__file__).resolve().parents[2]
-RES = ROOT / "benchmarks" / "results" / "diagnostics_v2"
 OUT = RES / "conditions_dev"
 
 
-def _rows(folder: Path) -> dict:
-    return {r["seed"]: r for r in (json.loads(x) for x in (folder / "trials.jsonl").read_text().splitlines() if x.strip())}
-
-
-def _answer(r: dict) -> str:
-    return r["top_effect"] if r["verdict"] == "missing_effect" else r["verdict"]
-
-
 def study() -> dict:
-    """The paired verdicts {seed: before/after} and the counts of right answers before and after."""
-    before, after = _rows(RES / "final7"), _rows(OUT)
-    pairs = {}
-    for seed in sorted(after):
-        a, b = after[seed], before[seed]
-        assert a["describe"] == b["describe"], f"trial {seed} is not the one the seventh final run drew"
-        pairs[seed] = {"kind": a["kind"], "hidden": a["hidden"][0][0] if a["hidden"] else "",
-                       "before": _answer(b), "after": _answer(a), "correct_before": b["correct"],
-                       "correct_after": a["correct"], "diagnose_s_before": round(b["diagnose_s"], 1),
-                       "diagnose_s_after": round(a["diagnose_s"], 1)}
-    kinds = sorted({p["kind"] for p in pairs.values()})
-    return {"n": len(pairs), "commit": sorted({r["commit"][:7] for r in after.values()}),
-            "correct": {k: [sum(p["correct_before"] for p in pairs.values() if p["kind"] == k),
-                            sum(p["correct_after"] for p in pairs.values() if p["kind"] == k),
-                            sum(1 for p in pairs.values() if p["kind"] == k)] for k in kinds},
-            "moved": {s: p for s, p in pairs.items() if p["before"] != p["after"]},
-            "trials": pairs}
+    """The paired verdicts {seed: before/after} and the counts of right answers (``paired.study``)."""
+    return paired_study(RES / "final7", OUT, "seventh final run")
 
 
 def main():
-    s = study()
-    (OUT / "summary.json").write_text(json.dumps(s, indent=1) + "\n")
-    print(f"{s['n']} trials at {s['commit']}; right before/after/of: {s['correct']}")
-    for seed, p in s["moved"].items():
-        print(f"  {seed} {p['kind']} {p['hidden']}: {p['before']} -> {p['after']}")
+    write(study(), OUT)
 
 
 if __name__ == "__main__":

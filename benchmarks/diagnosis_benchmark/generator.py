@@ -396,7 +396,9 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     50000+ (the first final run, interrupted when the PMMA tutorial exposed a refit bug, see
     docs/diagnostics.md).  ``dev``: a development set with other seeds (20000+): 30 nulls, each
     alternative form twice, each novel effect twice, 2 two-hidden.  ``quick``: a ~10-minute subset of
-    ``final`` (12 nulls, one of each alternative form and novel effect).  ``final3``: the third final
+    ``final`` (12 nulls, one of each alternative form and novel effect); ``quick8`` the same subset of
+    ``final8`` (its forms and novel effects are the current ones: ``quick`` still has the additive
+    pressure form and the rate locking).  ``final3``: the third final
     run, seeds 80000+, with 120 nulls instead of 84 (the rest as ``final``: 206 trials), frozen before
     it was run: with 84 nulls even 3 false answers (3.6 %) leave the upper 95 % bound above 10 %.
     ``final4``: the final3 plan on seeds 90000+, for the rules of the remainder round (frozen before it
@@ -427,8 +429,8 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     elif which == "dev":
         specs = ["null"] * 30 + [f"alt:{a}" for a in sorted(ALT)] * 2 + [f"novel:{n}" for n in NOVEL] * 2 + ["two"] * 2
         seed0 = 20000
-    elif which == "quick":
-        full = trial_plan("final")
+    elif which in ("quick", "quick8"):
+        full = trial_plan("final" if which == "quick" else "final8")
         nulls = [p for p in full if p[1] == "null"][:12]
         seen, rest = set(), []
         for p in full:

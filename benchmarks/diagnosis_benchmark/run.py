@@ -223,6 +223,8 @@ def run_trial(spec):
         "clean_misfit": misfit, "noise_std": sigma, "clean_misfit_over_noise": misfit / sigma if sigma > 0 else None,
         "cv_error_ratio": st.confirmations.get(top, {}).get("cv_error_ratio") if top and st else None,
         "truth_error_ratio": truth_ratio,
+        "partial_cv_error_ratio": (st.confirmations.get(d.partial_effect, {}).get("cv_error_ratio")
+                                   if d.partial_effect and st else None),
         "evidence": d.to_dict().get("evidence"),
         "partial_effect": d.partial_effect,
         "remainder": ({k: st.verdict["remainder"].get(k) for k in ("verdict", "top_effect")}
@@ -401,7 +403,7 @@ def main(argv=None):
     import generator as g
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--plan", choices=("final", "final2", "final3", "final4", "final5", "final6", "final7", "final8", "final_run1", "dev", "quick",
+    ap.add_argument("--plan", choices=("final", "final2", "final3", "final4", "final5", "final6", "final7", "final8", "final_run1", "dev", "quick", "quick8",
                                            "novel_supplement"), default="final")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None)

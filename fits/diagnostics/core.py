@@ -28,7 +28,7 @@ from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model, trimmed
 from fits.diagnostics.noise import orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, Problem
 from fits.diagnostics.ranking import analyse
-from fits.diagnostics.verdict import decide, load_thresholds, with_remainder
+from fits.diagnostics.verdict import decide, load_thresholds, with_provisional, with_remainder
 from fits.simulate import thermal_of
 
 __all__ = ["diagnose", "Diagnosis", "default_free", "Step", "check_data"]
@@ -167,6 +167,8 @@ class Diagnosis:
             "insufficient_data": self.insufficient,
             "partial_effect": self.partial_effect,
             "remainder": (dict(v.get("remainder", {}), lack_of_fit_p=self.remainder.lof.get("p_value"),
+                               lack_of_fit=self.remainder.lof, noise=self.remainder.noise,
+                               model_values=_model_values(self.remainder),
                                ranking=_ranking_rows(self.remainder)) if self.remainder is not None else None),
             "ambiguous_with": v.get("ambiguous_with", []),
             "suggested_tests": st0.suggestions if st0 else [],
@@ -177,6 +179,7 @@ class Diagnosis:
             "baseline": base,
             "waterfall": self.waterfall,
             "auto_steps": [{"model": s.model.name, "verdict": s.verdict["verdict"], "top_effect": s.verdict.get("top_effect"),
+                            "lack_of_fit_p": s.lof.get("p_value"), "noise": s.noise, "model_values": _model_values(s),
                             "ranking": self.ranking(i)} for i, s in enumerate(self.steps)],
             "thresholds": self.thresholds,
             "elapsed_s": self.elapsed_s,
@@ -187,6 +190,12 @@ class Diagnosis:
         from fits.diagnostics.report import write_outputs
 
         return write_outputs(self, out, figures=figures)
+
+
+def _model_values(st: Step) -> dict:
+    """The free parameters of a round's model at its fit: {name: value}."""
+    vals = st.model.params.all_values()
+    return {n: float(vals[n]) for n in st.model.free}
 
 
 def _ranking_rows(st: Step) -> list[dict]:
@@ -538,11 +547,17 @@ def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates,
     an effect that leaves a significant misfit no catalogue effect explains, and more than
     ``remainder_excess_ratio`` of the first round's misfit beyond the noise (``verdict.excess_left``),
     is only a partial explanation (``unexplained``).
-    Returns that round (None when nothing was named or it cannot be computed, which ``notes`` says)."""
+    When the first round reads ``unexplained`` with a provisional candidate (rule (H2),
+    ``verdict.decide``), the round is on the model with that candidate and ``verdict.with_provisional``
+    decides whether it is named.
+    Returns that round (None when there is nothing to add or it cannot be computed, which ``notes`` says)."""
     v = first.verdict
-    if v["verdict"] != "missing_effect":
+    if v["verdict"] == "missing_effect":
+        eff = v["top_effect"]
+    elif v["verdict"] == "unexplained" and v.get("provisional"):
+        eff = v["provisional"]   # rule (H2): a significant refit short of held-out confirmation
+    else:
         return None
-    eff = v["top_effect"]
     if progress:
         progress(f"is the misfit explained? ranking the catalogue again on the model with {eff} ...")
     try:
@@ -551,5 +566,8 @@ def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates,
         notes.append(f"the round on the model with {eff} could not be computed ({exc}): whether a misfit "
                      "remains after adding it is not known")
         return None
-    first.verdict = with_remainder(v, st.verdict, first.lof, st.lof, first.confirmations[eff]["cv_error_ratio"], th)
+    if v["verdict"] == "missing_effect":
+        first.verdict = with_remainder(v, st.verdict, first.lof, st.lof, first.confirmations[eff]["cv_error_ratio"], th)
+    else:
+        first.verdict = with_provisional(v, st.verdict, first.lof, st.lof, first.confirmations[eff], th)
     return st

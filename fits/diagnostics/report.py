@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from bcpmat.jsonable import to_jsonable
+from fits.diagnostics.verdict import p_eq, p_text
 
 __all__ = ["write_outputs", "markdown"]
 
@@ -76,7 +77,7 @@ def markdown(d: dict, figures: list[str]) -> str:
           "Lack-of-fit test (structure consistent across conditions"
           + (", and pure error from replicates" if lof.get("pure_error") else "") +
           f", beyond the noise found): T = {_f(lof.get('T'))} on {lof.get('df')} degrees of freedom, "
-          f"p = {_f(lof.get('p_value'))} (bootstrap-calibrated; empirical bootstrap {_f(lof.get('p_bootstrap'))}, "
+          f"p {p_eq(lof.get('p_value'))} (bootstrap-calibrated; empirical bootstrap {p_text(lof.get('p_bootstrap'))}, "
           f"uncalibrated chi2 {_f(lof.get('p_chi2'))}).", ""]
     if b.get("gls"):
         L += ["The tests are at the baseline's optimum under the noise found (generalised least squares, start: "
@@ -84,12 +85,12 @@ def markdown(d: dict, figures: list[str]) -> str:
     for key, label in (("lof_shared", "shared across conditions"), ("lof_pure", "at replicated conditions (pure error)")):
         part = (lof.get("parts") or {}).get(key)
         if part:
-            L.append(f"- {label}: T = {_f(part['T'])} ({part['df']} df), p = {_f(part['p_value'])}")
+            L.append(f"- {label}: T = {_f(part['T'])} ({part['df']} df), p {p_eq(part['p_value'])}")
     lr = lof.get("likelihood_ratio")
     if lr:
         L += ["", "For comparison, not deciding (a candidate replacement under evaluation, docs/diagnostics.md "
               f"section 5): the likelihood-ratio form, the noise re-estimated under each mean model: LR = {_f(lr['T'])} "
-              f"on {lr['df']} degrees of freedom, p = {_f(lr['p_value'])} (bootstrap from the noise under the baseline "
+              f"on {lr['df']} degrees of freedom, p {p_eq(lr['p_value'])} (bootstrap from the noise under the baseline "
               f"alone: {lr['null_noise']})."]
     L.append("")
     if b.get("warnings"):
@@ -98,7 +99,7 @@ def markdown(d: dict, figures: list[str]) -> str:
           "| effect | p-value | Holm p | refit p | CV error ratio | identifiable | predicted RSS ratio | note |",
           "|---|---|---|---|---|---|---|---|"]
     for r in d["ranking"]:
-        L.append(f"| {r['effect']} | {_f(r['p_value'])} | {_f(r['p_adjusted'])} | {_f(r.get('p_refit'))} | "
+        L.append(f"| {r['effect']} | {p_text(r['p_value'])} | {p_text(r['p_adjusted'])} | {p_text(r.get('p_refit'))} | "
                  f"{_f(r['cv_error_ratio'], '.3f')} | {'yes' if r['identifiable'] else 'no'} | {_f(r['rss_ratio'], '.3f')} | "
                  f"{r.get('note') or ''} |")
     L += ["", "## Error waterfall", "", "| model | train NMAD [%] | CV NMAD [%] | parameters |", "|---|---|---|---|"]

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["load_thresholds", "decide", "with_remainder", "excess_left", "THRESHOLDS_FILE", "VERDICTS"]
+__all__ = ["load_thresholds", "decide", "with_remainder", "excess_left", "with_provisional", "p_text", "p_eq", "THRESHOLDS_FILE", "VERDICTS"]
 
 VERDICTS = ("missing_effect", "adequate", "unexplained", "insufficient_data")
 
@@ -54,6 +54,13 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       whose fitted tail was far lighter than chi-square's 0.002, and its refit read p = 0.37.)
       A refit that ended above the baseline's objective did not converge and overrules nothing.
 
+    (H2) The refitted candidates of an ``unexplained`` verdict whose refit is significant and lowers
+    the held-out error short of confirmation (``cv_confirm_ratio`` < ratio < ``refit_evidence_cv_ratio``)
+    are *provisional*: ``provisional`` is the one whose refit lowers the whitened RSS most, and
+    :func:`with_provisional` names it when the model with it explains the misfit (``core``'s
+    remainder round).  A null cannot gain a false answer from (H2): the verdict it changes was already
+    ``unexplained``.
+
     Every p-value here is calibrated by the parametric bootstrap of the fitted noise (``ranking.py``).
     An ``unexplained`` verdict lists its reasons in ``reasons`` (the evidence is their sentence;
     ``with_remainder`` quotes them).
@@ -68,9 +75,13 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     sig_open = [s for s in sig if s not in overruled]
     conf = [s for s in scores if s.effect in refit_sig
             and _below(confirmations[s.effect]["cv_error_ratio"], th["cv_confirm_ratio"], inclusive=True)]
+    # (H2): significant refits with a held-out gain short of confirmation; the remainder round decides
+    provisional = sorted((e for e in refit_sig - no_gain if e not in {s.effect for s in conf}
+                          and confirmations[e].get("rss_ratio_refit") is not None),
+                         key=lambda e: confirmations[e]["rss_ratio_refit"])
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
            "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": "",
-           "reasons": []}
+           "reasons": [], "provisional": None}
     if conf:
         top = min(conf, key=lambda s: confirmations[s.effect]["rss_ratio_refit"])
         rt = confirmations[top.effect]["cv_error_ratio"]
@@ -87,8 +98,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                 amb.append({"effect": s.effect, "cos": cos,
                             "cv_error_ratio": confirmations.get(s.effect, {}).get("cv_error_ratio")})
         out.update(verdict="missing_effect", top_effect=top.effect, ambiguous_with=amb,
-                   evidence=(f"score test p = {top.p_value:.3g} (Holm-adjusted {top.p_adjusted:.3g}); refitted, "
-                             f"likelihood-ratio p = {confirmations[top.effect]['p_refit']:.3g}; "
+                   evidence=(f"score test p {p_eq(top.p_value)} (Holm-adjusted {p_text(top.p_adjusted)}); refitted, "
+                             f"likelihood-ratio p {p_eq(confirmations[top.effect]['p_refit'])}; "
                              f"the whitened residual sum of squares falls to {rss_top:.2f} x and the held-out error to {rt:.2f} x "
                              f"the baseline's (over the held-out groups without the best and the worst; median {confirmations[top.effect]['cv_median_ratio']:.2f} x; "
                              f"pooled {confirmations[top.effect]['cv_nmad_ratio']:.2f} x: weighted-mean CV NMAD "
@@ -97,26 +108,27 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     elif lof.get("significant") or sig_open or (refit_sig - no_gain):
         why = []
         if lof.get("significant"):
-            why.append(f"lack-of-fit test p = {lof['p_value']:.3g}"
+            why.append(f"lack-of-fit test p {p_eq(lof['p_value'])}"
                        + (" (pure error from replicates included)" if lof.get("pure_error") else ""))
         if confirmations:
             why.append("refitted but not confirmed (refit p / held-out ratio): " + ", ".join(
-                f"{e} ({c['p_refit']:.2g} / {_ratio_text(c.get('cv_error_ratio'))})" for e, c in confirmations.items()))
+                f"{e} ({p_text(c['p_refit'], '.2g')} / {_ratio_text(c.get('cv_error_ratio'))})" for e, c in confirmations.items()))
         elif sig_open:
             why.append("significant score but not refitted: " + ", ".join(s.effect for s in sig_open))
         out.update(verdict="unexplained", top_effect=None, reasons=why,
-                   evidence="significant misfit that no catalogue effect explains: " + "; ".join(why))
+                   evidence="significant misfit that no catalogue effect explains: " + "; ".join(why),
+                   provisional=provisional[0] if provisional else None)
     else:
         out.update(verdict="adequate", top_effect=None,
                    evidence=(f"no candidate significant at {th['alpha']:g} (Holm) and no lack of fit "
                              f"(p = {lof.get('p_value', 1.0):.3g}) beyond the noise found in the data"
                              + (f" ({noise['text']})" if noise and noise.get("text") else "")
-                             + "".join(f"; the score test of {s.effect} was significant (Holm-adjusted p = "
-                                       f"{s.p_adjusted:.3g}) but its refit was not (likelihood-ratio p = "
-                                       f"{confirmations[s.effect]['p_refit']:.3g})" for s in overruled
+                             + "".join(f"; the score test of {s.effect} was significant (Holm-adjusted p "
+                                       f"{p_eq(s.p_adjusted)}) but its refit was not (likelihood-ratio p "
+                                       f"{p_eq(confirmations[s.effect]['p_refit'])})" for s in overruled
                                        if s.effect not in no_gain)
-                       + "".join(f"; the refit of {e} was significant (likelihood-ratio p = "
-                                 f"{confirmations[e]['p_refit']:.3g}) but did not lower the held-out error "
+                       + "".join(f"; the refit of {e} was significant (likelihood-ratio p "
+                                 f"{p_eq(confirmations[e]['p_refit'])}) but did not lower the held-out error "
                                  f"(ratio {_ratio_text(confirmations[e].get('cv_error_ratio'))})"
                                  for e in sorted(no_gain))))
     out["overruled"] = [s.effect for s in overruled]
@@ -128,6 +140,20 @@ def _below(x, limit: float, inclusive: bool = False) -> bool:
     """``x < limit`` (``<=`` if ``inclusive``) for a held-out ratio that may be missing or not finite
     (then False: no gain)."""
     return x is not None and math.isfinite(x) and (x <= limit if inclusive else x < limit)
+
+
+def p_text(p, fmt: str = ".3g") -> str:
+    """A p-value for a sentence: ``< 1e-300`` when it underflowed to 0 (the tail of the chi-square
+    fitted to the bootstrap, ``ranking.tail_pvalue``, is then below double precision), else ``fmt``."""
+    if p is None or (isinstance(p, float) and math.isnan(p)):
+        return "-"
+    return "< 1e-300" if p == 0 else format(p, fmt)
+
+
+def p_eq(p, fmt: str = ".3g") -> str:
+    """``= 0.0123`` or ``< 1e-300`` (see :func:`p_text`): for "p {p_eq(x)}" in a sentence."""
+    t = p_text(p, fmt)
+    return t if t.startswith("<") else "= " + t
 
 
 def _ratio_text(x) -> str:
@@ -190,4 +216,46 @@ def with_remainder(first: dict, second: dict, first_lof: dict, second_lof: dict,
                evidence=(f"significant misfit that no catalogue effect explains: {x} explains part of it (confirmed; "
                          f"held-out error {cv_ratio:.2f} x the baseline's), and with {x} added the misfit is still "
                          f"significant ({rest}) and {share}. First round: {first['evidence']}"))
+    return out
+
+
+def with_provisional(first: dict, second: dict, first_lof: dict, second_lof: dict, confirmation: dict, th: dict) -> dict:
+    """Rule (H2): the verdict of an ``unexplained`` first round whose provisional candidate X
+    (``decide``: a significant refit, held-out error ratio between ``cv_confirm_ratio`` and
+    ``refit_evidence_cv_ratio``) has been added: ``second`` is the round on the model with X.
+
+    X is named (``missing_effect``) when the model with it leaves at most ``remainder_excess_ratio``
+    of the first round's misfit beyond the noise (``excess_left`` (V1)) - whatever the second round
+    reads, so a stricter rule than a confirmed effect's (``with_remainder``, which also keeps an
+    effect after which nothing significant is left).  Otherwise the first round's ``unexplained``
+    stands, with the round on the model with X reported beside it.
+
+    Why: the held-out error of a curve holds its specimen scatter and the extrapolation of the rate
+    law to a left-out condition as well as the misfit, so a catalogue effect in another functional
+    form than the data's can be highly significant in its refit (likelihood-ratio p 1e-8 to 1e-57)
+    and lower the held-out error by 3-7 % only: the eighth final run's two rational yield laws read
+    ``unexplained`` so (docs/diagnostics.md).  An effect outside the catalogue that a catalogue effect
+    takes up in part leaves most of its excess (0.58-1.12 in the fourth and fifth final runs).
+    """
+    out = dict(first)
+    x = first["provisional"]
+    left = excess_left(first_lof, second_lof)
+    out["remainder"] = {"model": f"+{x}", "verdict": second["verdict"], "top_effect": second.get("top_effect"),
+                        "evidence": second.get("evidence", ""), "excess_left": None if math.isinf(left) else left,
+                        "provisional": True}
+    rt = confirmation.get("cv_error_ratio")
+    if left <= th["remainder_excess_ratio"]:
+        out.update(verdict="missing_effect", top_effect=x, reasons=[],
+                   evidence=(f"refitted, likelihood-ratio p {p_eq(confirmation['p_refit'])}; the held-out error falls to "
+                             f"{_ratio_text(rt)} x the baseline's only (over the held-out groups without the best and the "
+                             f"worst; confirmation needs {th['cv_confirm_ratio']:g}), but on the model with {x} "
+                             f"{100 * left:.0f} % of the first round's misfit beyond the noise remains (at most "
+                             f"{th['remainder_excess_ratio']:g}: rule (H2)), so {x} explains the misfit. First round: "
+                             f"{first['evidence']}"))
+    else:
+        share = ("the first round's lack of fit showed no excess over the noise for it to explain" if math.isinf(left)
+                 else f"{100 * left:.0f} % of the first round's misfit beyond the noise remains")
+        out["evidence"] = (f"{first['evidence']}. The strongest of these, {x} (held-out {_ratio_text(rt)} x), does "
+                           f"not explain the misfit either: on the model with it {share} (more than "
+                           f"{th['remainder_excess_ratio']:g}, rule (H2))")
     return out

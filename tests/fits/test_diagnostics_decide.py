@@ -135,3 +135,63 @@ def test_an_effect_named_without_a_first_round_excess_is_partial_when_a_misfit_a
     v = with_remainder(FIRST, LEFT, {"T": 10.0, "df": 12}, {"T": 40.0, "df": 12}, 0.3, TH)
     assert v["verdict"] == "unexplained" and v["remainder"]["excess_left"] is None
     assert "showed no excess over the noise" in v["evidence"]
+
+
+def test_a_p_value_that_underflowed_reads_below_1e_300_not_zero():
+    # the PMMA tutorial's yield evolution at the eighth final run's method: score and refit p both 0.0
+    # (the fitted chi-square tail is below double precision); a sentence must not say "p = 0"
+    s = _score("yield_evolution", 0.0)
+    s.p_value = 0.0
+    v = decide([s], {"yield_evolution": _refit(0.0, cv=0.27, rss=0.07)}, NO_LOF, TH)
+    assert v["verdict"] == "missing_effect"
+    assert v["evidence"].startswith("score test p < 1e-300 (Holm-adjusted < 1e-300); refitted, likelihood-ratio p < 1e-300;")
+    assert "p = 0 " not in v["evidence"] and "p = 0;" not in v["evidence"] and "= <" not in v["evidence"]
+    from fits.diagnostics.verdict import p_text
+    assert [p_text(x) for x in (0.0, 3.21e-54, 0.0885, None)] == ["< 1e-300", "3.21e-54", "0.0885", "-"]
+
+
+def test_a_significant_refit_short_of_confirmation_is_provisional():
+    """(H2) in ``decide``: of the significant refits with a held-out gain short of confirmation
+    (0.9 < ratio < 1), the one with the lowest refitted RSS is provisional; a refit without gain
+    (H1), one not significant, or any confirmed candidate leaves none."""
+    a, b, c = _score("a", 0.5), _score("b", 0.5, (0.0, 1.0)), _score("c", 0.5, (0.6, 0.8))
+    v = decide([a, b, c], {"a": _refit(1e-9, cv=0.97, rss=0.6), "b": _refit(1e-9, cv=0.93, rss=0.5),
+                           "c": _refit(1e-9, cv=1.02, rss=0.3)}, NO_LOF, TH)
+    assert v["verdict"] == "unexplained" and v["provisional"] == "b"   # c has no held-out gain at all
+    v = decide([a, b], {"a": _refit(1e-9, cv=0.97, rss=0.6), "b": _refit(0.01, cv=0.5, rss=0.5)}, NO_LOF, TH)
+    assert v["verdict"] == "unexplained" and v["provisional"] == "a"   # b is not significant (0.01 > 0.005 / 2)
+    v = decide([a, b], {"a": _refit(1e-9, cv=0.97, rss=0.4), "b": _refit(1e-9, cv=0.85, rss=0.5)}, NO_LOF, TH)
+    assert v["verdict"] == "missing_effect" and v["top_effect"] == "b" and v["provisional"] is None
+    v = decide([a], {"a": _refit(1e-9, cv=1.0, rss=0.4)}, NO_LOF, TH)
+    assert v["verdict"] == "adequate" and v["provisional"] is None
+
+
+PROV = decide([_score("x", 0.5)], {"x": _refit(1e-12, cv=0.96, rss=0.4)}, NO_LOF, TH)
+
+
+@pytest.mark.parametrize("second,T2,verdict,left", [
+    (LEFT, 30.0, "missing_effect", 0.18),
+    (LEFT, 62.0, "missing_effect", 0.5),
+    (LEFT, 63.0, "unexplained", 0.51),
+    ({"verdict": "adequate", "top_effect": None, "evidence": ""}, 99.0, "unexplained", 0.87),
+], ids=["most removed", "at the ratio", "just above", "nothing significant left but most of the excess"])
+def test_a_provisional_effect_is_named_only_when_it_explains_the_misfit(second, T2, verdict, left):
+    """(H2) in ``with_provisional``: named when the model with it leaves at most
+    remainder_excess_ratio = 0.5 of the first round's excess, whatever the second round reads."""
+    from fits.diagnostics.verdict import with_provisional
+
+    assert PROV["verdict"] == "unexplained" and PROV["provisional"] == "x"
+    v = with_provisional(PROV, second, LOF1, {"T": T2, "df": 12}, _refit(1e-12, cv=0.96), TH)
+    assert v["verdict"] == verdict and v["remainder"]["model"] == "+x" and v["remainder"]["provisional"]
+    assert v["remainder"]["excess_left"] == pytest.approx(left, abs=1e-12)
+    if verdict == "missing_effect":
+        assert v["top_effect"] == "x" and "falls to 0.96 x the baseline's only" in v["evidence"]
+        assert f"{100 * left:.0f} % of the first round's misfit beyond the noise remains" in v["evidence"]
+        assert "rule (H2)" in v["evidence"] and "First round: significant misfit" in v["evidence"]
+    else:
+        assert v["top_effect"] is None and v.get("partial_effect") is None
+        assert v["evidence"].startswith(PROV["evidence"]) and "does not explain the misfit either" in v["evidence"]
+    assert PROV["verdict"] == "unexplained"   # not changed in place
+    # no excess in the first round: nothing for it to explain
+    v = with_provisional(PROV, LEFT, {"T": 10.0, "df": 12}, {"T": 5.0, "df": 12}, _refit(1e-12, cv=0.96), TH)
+    assert v["verdict"] == "unexplained" and "showed no excess" in v["evidence"]

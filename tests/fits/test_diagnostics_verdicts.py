@@ -95,6 +95,13 @@ def test_missing_effect_verdict(missing, tmp_path):
     # the misfit is explained: on the model with pressure dependence nothing is left
     assert d["remainder"]["model"] == "+pressure_dependent_flow" and d["remainder"]["verdict"] == "adequate"
     assert d["partial_effect"] is None and d["remainder"]["lack_of_fit_p"] > 5e-3
+    # the remainder round's own noise, lack of fit and model are kept (the round is judged under them)
+    rem = d["remainder"]
+    assert rem["noise"]["text"] == missing.remainder.noise["text"] and "specimen scatter" in rem["noise"]["text"]
+    assert rem["lack_of_fit"]["p_value"] == rem["lack_of_fit_p"]
+    assert set(rem["model_values"]) == set(missing.remainder.model.free) and "alpha_bj" in rem["model_values"]
+    assert rem["model_values"]["alpha_bj"] == pytest.approx(missing.remainder.model.params.all_values()["alpha_bj"])
+    assert d["auto_steps"][0]["noise"]["text"] == d["noise"]["text"]
     rep = (out / "report.md").read_text()
     assert "ranked again reads `adequate`" in rep
     # (V1): the excess of the lack of fit left on the model with the effect, quoted in the report
