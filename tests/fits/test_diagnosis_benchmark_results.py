@@ -601,7 +601,7 @@ def test_the_novel_supplement_as_the_docs_say():
 
 @pytest.mark.parametrize("plan,folder", [("final3", "final3"), ("final4", "final4"), ("quick", "quick"),
                                          ("novel_supplement", "novel_supplement"), ("final", ""),
-                                         ("final7", "final7")])
+                                         ("final7", "final7"), ("final8", "final8")])
 def test_the_generator_still_draws_every_recorded_trial(plan, folder):
     """The committed results stay reproducible: the generator at this commit draws, for every recorded
     seed, the trial the run recorded (its one-line description: hidden effect and magnitudes, design,
@@ -612,6 +612,22 @@ def test_the_generator_still_draws_every_recorded_trial(plan, folder):
     assert len(specs) == len(rows) >= 12
     wrong = [p[0] for p in specs if generator.draw_trial(*p).describe() != rows[p[0]]["describe"]]
     assert wrong == []
+
+
+def test_the_ninth_plan_is_the_eighth_on_fresh_seeds_and_quick8_a_subset_of_the_eighth():
+    """docs/diagnostics.md, the plans table: final9 draws what final8 draws (kinds, effects and their
+    mix), on seeds 140000+ that no other plan uses; quick8 is final8's first 12 nulls and its first
+    trial of each alternative form and novel effect."""
+    generator, _ = _runner()
+    p8, p9 = generator.trial_plan("final8"), generator.trial_plan("final9")
+    assert [p[1:] for p in p8] == [p[1:] for p in p9] and len(p9) == 206
+    assert [p[0] for p in p9] == list(range(140000, 140206))
+    others = set(generator.specs_by_seed("final", "final_run1", "final2", "final3", "final4", "final5", "final6",
+                                          "final7", "final8", "dev", "novel_supplement"))
+    assert not others & {p[0] for p in p9}
+    q = generator.trial_plan("quick8")
+    assert set(q) <= set(p8) and len(q) == 24 and sum(p[1] == "null" for p in q) == 12
+    assert sorted(p[2] for p in q if p[1] != "null") == sorted(set(generator.ALT_FINAL6) | set(generator.NOVEL_FINAL8))
 
 
 def test_the_specimen_scatter_prior_check_as_the_docs_say():
