@@ -227,7 +227,7 @@ def run_trial(spec):
                                    if d.partial_effect and st else None),
         "evidence": d.to_dict().get("evidence"),
         "partial_effect": d.partial_effect,
-        "remainder": ({k: st.verdict["remainder"].get(k) for k in ("verdict", "top_effect")}
+        "remainder": ({k: st.verdict["remainder"].get(k) for k in ("verdict", "top_effect", "provisional")}
                       | {"lof_p": d.remainder.lof.get("p_value"), "lof_T": d.remainder.lof.get("T"),
                          "lof_df": d.remainder.lof.get("df"), "excess_left": st.verdict["remainder"].get("excess_left")}
                       if st and d.remainder is not None else None),

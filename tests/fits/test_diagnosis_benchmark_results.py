@@ -931,6 +931,34 @@ def test_the_conditions_development_study_as_the_docs_say():
     assert (round(before), round(after)) == (1873, 1724)
 
 
+def test_the_provisional_development_study_as_the_docs_say():
+    """docs/diagnostics.md "A significant refit short of confirmation: a development study on the eighth
+    final run": its 24 `unexplained` trials diagnosed again at b4a6677 (rule (H2)), paired with their
+    records (summary.json is what provisional_dev.study() builds)."""
+    import provisional_dev
+
+    s = provisional_dev.study()
+    assert json.loads((RES / "provisional_dev" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    assert s["n"] == 24 and s["commit"] == ["b4a6677"]
+    assert s["correct"] == {"alt": [0, 3, 5], "novel": [16, 15, 16], "null": [0, 0, 1], "two": [0, 0, 2]}
+    assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
+        130042: ("unexplained", "yield_evolution"), 130082: ("unexplained", "yield_evolution"),
+        130120: ("unexplained", "thermal_softening"), 130129: ("unexplained", "thermal_softening")}
+    rows = {r["seed"]: r for r in (json.loads(x) for x in (RES / "provisional_dev" / "trials.jsonl").read_text().splitlines())}
+    named = {x: (round(rows[x]["remainder"]["excess_left"], 3), round(rows[x]["cv_error_ratio"], 3))
+             for x in (130042, 130082, 130120, 130129)}
+    assert named == {130042: (0.101, 0.965), 130082: (0.065, 0.963), 130120: (0.033, 0.987), 130129: (0.266, 0.945)}
+    # the provisional effects not named (a remainder round without a partial, i.e. confirmed, effect):
+    # every one left more than half of its excess; the partial explanations (V1) as before
+    left = {x: round(r["remainder"]["excess_left"], 2) for x, r in rows.items()
+            if r["verdict"] == "unexplained" and r.get("remainder") and not r.get("partial_effect")}
+    assert left == {130011: 0.78, 130022: 0.93, 130095: 0.68, 130113: 0.55, 130148: 1.16, 130200: 1.04}
+    assert sorted(x for x, r in rows.items() if r.get("partial_effect")) == [130019, 130100, 130125, 130167, 130173]
+    before = sum(p["diagnose_s_before"] for p in s["trials"].values())
+    after = sum(p["diagnose_s_after"] for p in s["trials"].values())
+    assert (round(before), round(after)) == (2114, 2800)
+
+
 def test_the_eighth_final_run_as_the_docs_say():
     """docs/diagnostics.md "The eighth final run": all 206 trials at f19f485 (held-out confirmation by
     conditions, trimmed ratio; novel rate hardening), the table, the false nulls, the misses and the
