@@ -28,7 +28,7 @@ from fits.diagnostics.confirm import cv_nmad, evaluate_model, fit_model, trimmed
 from fits.diagnostics.noise import orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, Problem
 from fits.diagnostics.ranking import analyse
-from fits.diagnostics.verdict import decide, load_thresholds, with_provisional, with_remainder
+from fits.diagnostics.verdict import decide, load_thresholds, with_remainder
 from fits.simulate import thermal_of
 
 __all__ = ["diagnose", "Diagnosis", "default_free", "Step", "check_data"]
@@ -547,17 +547,11 @@ def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates,
     an effect that leaves a significant misfit no catalogue effect explains, and more than
     ``remainder_excess_ratio`` of the first round's misfit beyond the noise (``verdict.excess_left``),
     is only a partial explanation (``unexplained``).
-    When the first round reads ``unexplained`` with a provisional candidate (rule (H2),
-    ``verdict.decide``), the round is on the model with that candidate and ``verdict.with_provisional``
-    decides whether it is named.
-    Returns that round (None when there is nothing to add or it cannot be computed, which ``notes`` says)."""
+    Returns that round (None when nothing was named or it cannot be computed, which ``notes`` says)."""
     v = first.verdict
-    if v["verdict"] == "missing_effect":
-        eff = v["top_effect"]
-    elif v["verdict"] == "unexplained" and v.get("provisional"):
-        eff = v["provisional"]   # rule (H2): a significant refit short of held-out confirmation
-    else:
+    if v["verdict"] != "missing_effect":
         return None
+    eff = v["top_effect"]
     if progress:
         progress(f"is the misfit explained? ranking the catalogue again on the model with {eff} ...")
     try:
@@ -566,8 +560,5 @@ def _remainder_round(P, first: Step, th, cv_mode, progress, suggest, candidates,
         notes.append(f"the round on the model with {eff} could not be computed ({exc}): whether a misfit "
                      "remains after adding it is not known")
         return None
-    if v["verdict"] == "missing_effect":
-        first.verdict = with_remainder(v, st.verdict, first.lof, st.lof, first.confirmations[eff]["cv_error_ratio"], th)
-    else:
-        first.verdict = with_provisional(v, st.verdict, first.lof, st.lof, first.confirmations[eff], th)
+    first.verdict = with_remainder(v, st.verdict, first.lof, st.lof, first.confirmations[eff]["cv_error_ratio"], th)
     return st

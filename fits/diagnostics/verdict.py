@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["load_thresholds", "decide", "with_remainder", "excess_left", "with_provisional", "p_text", "p_eq", "THRESHOLDS_FILE", "VERDICTS"]
+__all__ = ["load_thresholds", "decide", "with_remainder", "excess_left", "p_text", "p_eq", "THRESHOLDS_FILE", "VERDICTS"]
 
 VERDICTS = ("missing_effect", "adequate", "unexplained", "insufficient_data")
 
@@ -54,13 +54,6 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
       whose fitted tail was far lighter than chi-square's 0.002, and its refit read p = 0.37.)
       A refit that ended above the baseline's objective did not converge and overrules nothing.
 
-    (H2) The refitted candidates of an ``unexplained`` verdict whose refit is significant and lowers
-    the held-out error short of confirmation (``cv_confirm_ratio`` < ratio < ``refit_evidence_cv_ratio``)
-    are *provisional*: ``provisional`` is the one whose refit lowers the whitened RSS most, and
-    :func:`with_provisional` names it when the model with it explains the misfit (``core``'s
-    remainder round).  A null cannot gain a false answer from (H2): the verdict it changes was already
-    ``unexplained``.
-
     Every p-value here is calibrated by the parametric bootstrap of the fitted noise (``ranking.py``).
     An ``unexplained`` verdict lists its reasons in ``reasons`` (the evidence is their sentence;
     ``with_remainder`` quotes them).
@@ -75,13 +68,9 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     sig_open = [s for s in sig if s not in overruled]
     conf = [s for s in scores if s.effect in refit_sig
             and _below(confirmations[s.effect]["cv_error_ratio"], th["cv_confirm_ratio"], inclusive=True)]
-    # (H2): significant refits with a held-out gain short of confirmation; the remainder round decides
-    provisional = sorted((e for e in refit_sig - no_gain if e not in {s.effect for s in conf}
-                          and confirmations[e].get("rss_ratio_refit") is not None),
-                         key=lambda e: confirmations[e]["rss_ratio_refit"])
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
            "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": "",
-           "reasons": [], "provisional": None}
+           "reasons": []}
     if conf:
         top = min(conf, key=lambda s: confirmations[s.effect]["rss_ratio_refit"])
         rt = confirmations[top.effect]["cv_error_ratio"]
@@ -116,8 +105,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
         elif sig_open:
             why.append("significant score but not refitted: " + ", ".join(s.effect for s in sig_open))
         out.update(verdict="unexplained", top_effect=None, reasons=why,
-                   evidence="significant misfit that no catalogue effect explains: " + "; ".join(why),
-                   provisional=provisional[0] if provisional else None)
+                   evidence="significant misfit that no catalogue effect explains: " + "; ".join(why))
     else:
         out.update(verdict="adequate", top_effect=None,
                    evidence=(f"no candidate significant at {th['alpha']:g} (Holm) and no lack of fit "
@@ -218,44 +206,3 @@ def with_remainder(first: dict, second: dict, first_lof: dict, second_lof: dict,
                          f"significant ({rest}) and {share}. First round: {first['evidence']}"))
     return out
 
-
-def with_provisional(first: dict, second: dict, first_lof: dict, second_lof: dict, confirmation: dict, th: dict) -> dict:
-    """Rule (H2): the verdict of an ``unexplained`` first round whose provisional candidate X
-    (``decide``: a significant refit, held-out error ratio between ``cv_confirm_ratio`` and
-    ``refit_evidence_cv_ratio``) has been added: ``second`` is the round on the model with X.
-
-    X is named (``missing_effect``) when the model with it leaves at most ``remainder_excess_ratio``
-    of the first round's misfit beyond the noise (``excess_left`` (V1)) - whatever the second round
-    reads, so a stricter rule than a confirmed effect's (``with_remainder``, which also keeps an
-    effect after which nothing significant is left).  Otherwise the first round's ``unexplained``
-    stands, with the round on the model with X reported beside it.
-
-    Why: the held-out error of a curve holds its specimen scatter and the extrapolation of the rate
-    law to a left-out condition as well as the misfit, so a catalogue effect in another functional
-    form than the data's can be highly significant in its refit (likelihood-ratio p 1e-8 to 1e-57)
-    and lower the held-out error by 3-7 % only: the eighth final run's two rational yield laws read
-    ``unexplained`` so (docs/diagnostics.md).  An effect outside the catalogue that a catalogue effect
-    takes up in part leaves most of its excess (0.58-1.12 in the fourth and fifth final runs).
-    """
-    out = dict(first)
-    x = first["provisional"]
-    left = excess_left(first_lof, second_lof)
-    out["remainder"] = {"model": f"+{x}", "verdict": second["verdict"], "top_effect": second.get("top_effect"),
-                        "evidence": second.get("evidence", ""), "excess_left": None if math.isinf(left) else left,
-                        "provisional": True}
-    rt = confirmation.get("cv_error_ratio")
-    if left <= th["remainder_excess_ratio"]:
-        out.update(verdict="missing_effect", top_effect=x, reasons=[],
-                   evidence=(f"refitted, likelihood-ratio p {p_eq(confirmation['p_refit'])}; the held-out error falls to "
-                             f"{_ratio_text(rt)} x the baseline's only (over the held-out groups without the best and the "
-                             f"worst; confirmation needs {th['cv_confirm_ratio']:g}), but on the model with {x} "
-                             f"{100 * left:.0f} % of the first round's misfit beyond the noise remains (at most "
-                             f"{th['remainder_excess_ratio']:g}: rule (H2)), so {x} explains the misfit. First round: "
-                             f"{first['evidence']}"))
-    else:
-        share = ("the first round's lack of fit showed no excess over the noise for it to explain" if math.isinf(left)
-                 else f"{100 * left:.0f} % of the first round's misfit beyond the noise remains")
-        out["evidence"] = (f"{first['evidence']}. The strongest of these, {x} (held-out {_ratio_text(rt)} x), does "
-                           f"not explain the misfit either: on the model with it {share} (more than "
-                           f"{th['remainder_excess_ratio']:g}, rule (H2))")
-    return out

@@ -992,3 +992,37 @@ def test_the_eighth_final_run_as_the_docs_say():
     hard = [r["clean_misfit_over_noise"] for r in rows.values() if r["kind"] == "novel"
             and r["hidden"][0][0] == "rate_hardening" and r["verdict"] == "adequate"]
     assert round(min(hard), 2) == 0.12 and round(max(hard), 2) == 0.76
+
+
+def test_the_ninth_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The ninth final run": all 206 trials at 94f3669 (rule (H2) on), the table,
+    the false null, the misses, the novel effects, and what the run reads without (H2) (every name
+    with a held-out ratio above cv_confirm_ratio came from (H2); without it that trial reads
+    `unexplained`), the reason (H2) was taken out again."""
+    rows, s, on_file = _complete_run("final9", "94f3669")
+    assert _kn(s["null_false_missing_effect"]) == (1, 120) and _kn(s["null_false_unexplained"]) == (0, 120)
+    assert [round(x, 3) for x in s["null_false_either"]["ci95"]] == [0.0, 0.046]
+    assert _kn(s["detectable_top1"]) == (22, 27) and _kn(s["detectable_wrong_name"]) == (0, 27)
+    assert _kn(s["novel_unexplained"]) == (10, 24) and _kn(s["novel_wrong_name"]) == (3, 24)
+    assert [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.221, 0.634]
+    assert _kn(s["oracle_detectable_novel_unexplained"]) == (10, 19)
+    assert _kn(s["novel_detectable_unexplained"]) == (9, 9) and _kn(s["two_top_in_hidden"]) == (5, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.360, abs=5e-4) and s["n_confirmed"] == 38
+    assert round(s["trial_time_s"]["median"]) == 36 and round(s["trial_time_s"]["median_diagnose"]) == 29
+    assert round(on_file["wall_time_s"]) == 5570
+    false = {x: (r["verdict"], r["top_effect"]) for x, r in rows.items() if r["kind"] == "null" and r["verdict"] != "adequate"}
+    assert false == {140130: ("missing_effect", "pressure_dependent_flow")}
+    assert round(_ranked(rows[140130], "pressure_dependent_flow")["cv_error_ratio"], 2) == 0.63
+    miss = {x: (r["hidden"][0][0], r["verdict"]) for x, r in rows.items() if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
+    assert miss == {140030: ("maxwell_network", "unexplained"), 140102: ("rate_power_modulus", "adequate"),
+                    140139: ("maxwell_network", "adequate"), 140153: ("eyring_beta", "adequate"),
+                    140204: ("eyring_beta", "adequate")}
+    by = s["novel_by_effect"]
+    assert [(by[k]["unexplained"], by[k]["adequate"], by[k]["missing_effect"]) for k in
+            ("back_stress", "mullins_damage", "rate_hardening")] == [(4, 2, 2), (5, 2, 1), (1, 7, 0)]
+    # (H2)'s names: a held-out ratio above cv_confirm_ratio = 0.9 (a confirmation needs <= 0.9)
+    h2 = {x: (r["top_effect"], r["correct"], round(r["remainder"]["excess_left"], 2)) for x, r in rows.items()
+          if r["verdict"] == "missing_effect" and r["cv_error_ratio"] > 0.9}
+    assert h2 == {140019: ("yield_evolution", False, 0.46), 140057: ("yield_evolution", False, 0.4),
+                  140079: ("second_flow_process", False, 0.0), 140179: ("yield_evolution", False, 0.29)}
+    assert {rows[x]["kind"] for x in h2} == {"novel", "alt"} and not any(rows[x]["detectable"] for x in h2)
