@@ -68,6 +68,19 @@ def _kn(x):
     return x["k"], x["n"]
 
 
+def _paired_study(module: str, folder: str):
+    """A paired development study (``paired.study`` through its script ``module``): its summary, checked
+    against the committed ``summary.json``, its rerun trials by seed, and the total diagnosis seconds
+    (before, after) over the pairs."""
+    import importlib
+
+    _, run = _runner()
+    s = importlib.import_module(module).study()
+    assert json.loads((RES / folder / "summary.json").read_text()) == json.loads(json.dumps(s))
+    seconds = tuple(round(sum(p[k] for p in s["trials"].values())) for k in ("diagnose_s_before", "diagnose_s_after"))
+    return s, run.load_rows(RES / folder), seconds
+
+
 def _per_noise(s):
     """Per noise type of a summary: (null false, detectable top-1, novel unexplained) as (k, n)."""
     return {nt: (_kn(d["null_false_either"]), _kn(d["detectable_top1"]), _kn(d["novel_unexplained"]))
@@ -911,40 +924,30 @@ def test_the_conditions_development_study_as_the_docs_say():
     """docs/diagnostics.md "Held-out groups by condition: a development study on the seventh final run":
     19 trials of the seventh final run diagnosed again at c9ae39b, paired with their records (the study's
     summary.json is what conditions_dev.study() builds from the two trials.jsonl)."""
-    import conditions_dev
-
-    s = conditions_dev.study()
-    assert json.loads((RES / "conditions_dev" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    s, rows, seconds = _paired_study("conditions_dev", "conditions_dev")
     assert s["n"] == 19 and s["commit"] == ["c9ae39b"]
     assert s["correct"] == {"alt": [0, 2, 2], "novel": [9, 9, 14], "null": [0, 1, 2], "two": [1, 1, 1]}
     assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
         120012: ("adequate", "temperature_dependent_flow"), 120032: ("rate_dependent_modulus", "unexplained"),
         120087: ("pressure_dependent_flow", "adequate"), 120146: ("unexplained", "temperature_dependent_flow")}
-    rows = {r["seed"]: r for r in (json.loads(x) for x in (RES / "conditions_dev" / "trials.jsonl").read_text().splitlines())}
     assert round(_ranked(rows[120012], "temperature_dependent_flow")["cv_error_ratio"], 3) == 0.275
     assert round(_ranked(rows[120146], "temperature_dependent_flow")["cv_error_ratio"], 2) == 0.58
     assert round(_ranked(rows[120087], "pressure_dependent_flow")["cv_error_ratio"], 2) == 1.05
     r32 = _ranked(rows[120032], "rate_dependent_modulus")
     assert f"{r32['p_refit']:.1e}" == "3.9e-05" and round(r32["cv_error_ratio"], 2) == 0.99
-    before = sum(p["diagnose_s_before"] for p in s["trials"].values())
-    after = sum(p["diagnose_s_after"] for p in s["trials"].values())
-    assert (round(before), round(after)) == (1873, 1724)
+    assert seconds == (1873, 1724)
 
 
 def test_the_provisional_development_study_as_the_docs_say():
     """docs/diagnostics.md "A significant refit short of confirmation: a development study on the eighth
     final run": its 24 `unexplained` trials diagnosed again at b4a6677 (rule (H2)), paired with their
     records (summary.json is what provisional_dev.study() builds)."""
-    import provisional_dev
-
-    s = provisional_dev.study()
-    assert json.loads((RES / "provisional_dev" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    s, rows, seconds = _paired_study("provisional_dev", "provisional_dev")
     assert s["n"] == 24 and s["commit"] == ["b4a6677"]
     assert s["correct"] == {"alt": [0, 3, 5], "novel": [16, 15, 16], "null": [0, 0, 1], "two": [0, 0, 2]}
     assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
         130042: ("unexplained", "yield_evolution"), 130082: ("unexplained", "yield_evolution"),
         130120: ("unexplained", "thermal_softening"), 130129: ("unexplained", "thermal_softening")}
-    rows = {r["seed"]: r for r in (json.loads(x) for x in (RES / "provisional_dev" / "trials.jsonl").read_text().splitlines())}
     named = {x: (round(rows[x]["remainder"]["excess_left"], 3), round(rows[x]["cv_error_ratio"], 3))
              for x in (130042, 130082, 130120, 130129)}
     assert named == {130042: (0.101, 0.965), 130082: (0.065, 0.963), 130120: (0.033, 0.987), 130129: (0.266, 0.945)}
@@ -954,9 +957,7 @@ def test_the_provisional_development_study_as_the_docs_say():
             if r["verdict"] == "unexplained" and r.get("remainder") and not r.get("partial_effect")}
     assert left == {130011: 0.78, 130022: 0.93, 130095: 0.68, 130113: 0.55, 130148: 1.16, 130200: 1.04}
     assert sorted(x for x, r in rows.items() if r.get("partial_effect")) == [130019, 130100, 130125, 130167, 130173]
-    before = sum(p["diagnose_s_before"] for p in s["trials"].values())
-    after = sum(p["diagnose_s_after"] for p in s["trials"].values())
-    assert (round(before), round(after)) == (2114, 2800)
+    assert seconds == (2114, 2800)
 
 
 def test_the_eighth_final_run_as_the_docs_say():
