@@ -222,6 +222,7 @@ def run_trial(spec):
         "detectable_oracle": detectable_oracle, "oracle_noncentrality": lam,
         "clean_misfit": misfit, "noise_std": sigma, "clean_misfit_over_noise": misfit / sigma if sigma > 0 else None,
         "cv_error_ratio": st.confirmations.get(top, {}).get("cv_error_ratio") if top and st else None,
+        "cv_whitened_ratio": st.confirmations.get(top, {}).get("cv_whitened_ratio") if top and st else None,
         "truth_error_ratio": truth_ratio,
         "partial_cv_error_ratio": (st.confirmations.get(d.partial_effect, {}).get("cv_error_ratio")
                                    if d.partial_effect and st else None),
@@ -237,7 +238,9 @@ def run_trial(spec):
                      "p_adjusted": s.p_adjusted, "identifiable": s.identifiable,
                      "noncentrality": s.noncentrality,
                      "p_refit": st.confirmations.get(s.effect, {}).get("p_refit"),
-                     "cv_error_ratio": st.confirmations.get(s.effect, {}).get("cv_error_ratio")} for s in st.scores] if st else [],
+                     "cv_error_ratio": st.confirmations.get(s.effect, {}).get("cv_error_ratio"),
+                     "cv_whitened_ratio": st.confirmations.get(s.effect, {}).get("cv_whitened_ratio")}
+                    for s in st.scores] if st else [],
         "lof": {k: st.lof.get(k) for k in ("T", "df", "p_value", "p_bootstrap", "p_chi2", "parts", "likelihood_ratio")}
                 if st else None,
         "baseline_free": d.baseline.free if d.baseline is not None else None,

@@ -111,9 +111,12 @@ def trimmed_ratio(with_effect, without) -> float:
 
 
 def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max_nfev: int = 20) -> dict:
-    """Cross-validated NMAD [%] of model ``M`` (see module docstring): {cv_nmad, per_curve, groups}."""
+    """Cross-validated NMAD [%] of model ``M`` (see module docstring): {cv_nmad, per_curve, groups,
+    pred}; ``pred`` holds every curve's held-out prediction [Pa] (NaN where there is none), from which
+    ``core._confirmation`` also weighs the held-out error in the fitted noise's metric."""
     groups = cv_groups(P, by)
     heldout = np.full(len(P.curves), np.nan)
+    pred_out = np.full(P.y.size, np.nan)   # each curve's prediction by the fit without its group
     failed = {}
     if mode == "exact":
         from fits.testset import TestSet
@@ -130,6 +133,7 @@ def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max
                 c = P.curves[k]
                 if np.all(np.isfinite(pred[sl])):
                     heldout[k] = nmad(c.true_stress_Pa, pred[sl], c.point_weight)
+                    pred_out[sl] = pred[sl]
                 else:
                     failed[c.test_id] = errs.get(c.test_id, "no prediction")
     else:
@@ -160,9 +164,10 @@ def cv_nmad(P: Problem, M: ModelEval, by: str = "auto", mode: str = "exact", max
                 sl = P.slices[k]
                 c = P.curves[k]
                 heldout[k] = nmad(c.true_stress_Pa, pred_g[sl], c.point_weight)
+                pred_out[sl] = pred_g[sl]
     ok = np.isfinite(heldout)
     w = np.array([max(c.weight, 1e-12) for c in P.curves])
     score = set_score(heldout[ok], w[ok]) if ok.any() else float("nan")
     return {"cv_nmad": score, "per_curve": {P.curves[k].test_id: float(heldout[k]) for k in range(len(P.curves))},
             "groups": {k: [P.curves[i].test_id for i in v] for k, v in groups.items()}, "mode": mode,
-            "failed": failed}
+            "failed": failed, "pred": pred_out}

@@ -253,6 +253,7 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
             without_g.append(b)
     med = float(np.median(ratios)) if ratios else float("nan")
     trimmed = trimmed_ratio(with_g, without_g)
+    whitened, w_ratios = _whitened_heldout_ratio(P, an, cvb, cvm)
     pooled = (math.inf if cvm["failed"] else cvm["cv_nmad"] / cvb["cv_nmad"]) if cvb["cv_nmad"] > 0 else float("nan")
     out = an.lr_test(P, M, effect)
     ob, om = base.fit_info.get("objective"), M.fit_info.get("objective")
@@ -265,9 +266,36 @@ def _confirmation(P, an, base, cvb, M, cvm, effect) -> dict:
     out.setdefault("refit_valid", True)
     out.update({"train_nmad": M.train_nmad, "cv_nmad": cvm["cv_nmad"], "cv_nmad_baseline": cvb["cv_nmad"],
                 "cv_error_ratio": trimmed, "cv_trimmed_ratio": trimmed, "cv_median_ratio": med, "cv_nmad_ratio": pooled,
+                "cv_whitened_ratio": whitened, "whitened_group_ratios": w_ratios,
                 "group_ratios": ratios, "cv_per_curve": cvm["per_curve"], "n_params": M.n_params,
                 "values": {n: M.params.all_values()[n] for n in M.free if n not in base.free}})
     return out
+
+
+def _whitened_heldout_ratio(P, an, cvb, cvm) -> tuple[float, list]:
+    """The held-out error ratio in the metric of the fitted noise (``cv_whitened_ratio``):
+    :func:`~fits.diagnostics.confirm.trimmed_ratio` over the held-out groups of the groups' whitened
+    root-mean-square held-out error sqrt(sum e^T e / sum n) (``Analysis.heldout_whitened``: e the
+    held-out prediction error whitened by the round's noise, N1), with and without the effect.
+
+    The NMAD ratio weighs every point alike, so a held-out curve's specimen scale, its Hopkinson
+    ringing or a long drift (noise the model cannot predict, the same with or without the effect)
+    dilutes the gain; here those directions count by their fitted variances, and the gain is measured
+    where the noise says the data are precise.  Returns (ratio, per-group ratios)."""
+    wb, wm = an.heldout_whitened(P, cvb["pred"]), an.heldout_whitened(P, cvm["pred"])
+    with_g, without_g, ratios = [], [], []
+    for label, ids in cvb["groups"].items():
+        ids = [t for t in ids if t in wb]
+        if not ids:
+            continue
+        n = sum(wb[t][1] for t in ids)
+        b = math.sqrt(sum(wb[t][0] for t in ids) / n)
+        a = math.sqrt(sum(wm[t][0] for t in ids) / n)
+        if math.isfinite(b) and b > 0:
+            with_g.append(a)
+            without_g.append(b)
+            ratios.append(a / b)
+    return trimmed_ratio(with_g, without_g), ratios
 
 
 def _fmt(v: float, se: float | None = None) -> str:

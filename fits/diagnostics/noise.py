@@ -139,7 +139,7 @@ class NoiseStructure:
             cls = CLASSES[1] if c.strain_rate_1_per_s >= dynamic_rate else CLASSES[0]
             D = np.abs(s[:, None] - s[None, :])
             g = np.exp(-(s - s.min()) / transient_strain)
-            self.blocks.append({"idx": idx, "D": D, "u": u, "uu": np.outer(u, u), "cls": cls,
+            self.blocks.append({"curve": k, "idx": idx, "D": D, "u": u, "uu": np.outer(u, u), "cls": cls,
                                 "T": np.outer(g, g) * np.exp(-D / transient_strain)})
             if cls not in self.classes:
                 self.classes.append(cls)

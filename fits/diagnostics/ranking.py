@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.polynomial import legendre
 from scipy import stats
+from scipy.linalg import solve_triangular
 from scipy.optimize import lsq_linear
 
 from fits.diagnostics.catalogue import CatalogueEntry, missing_data
@@ -265,6 +266,25 @@ class Analysis:
         Q = orthonormal_span(Jw)
         e = rw - Q @ (Q.T @ rw)
         return float(e @ e)
+
+    def heldout_whitened(self, P: Problem, pred: np.ndarray) -> dict:
+        """Per curve, the held-out prediction error in the metric of the fitted noise:
+        {test_id: (e^T e, n)}, e = L_c^-1 r_c on the curve's used rows (r the relative residual of the
+        held-out prediction ``pred``, L_c the Cholesky factor of the curve's block of Sigma, N1).  The
+        specimen-scale direction, the start transient and the correlated error are discounted by their
+        fitted variances, so a misfit is weighed against the noise of the directions it lies in
+        (``core._confirmation``, ``cv_whitened_ratio``).  (inf, n) for a curve without a finite prediction."""
+        r = P.relres(pred)[P.rows]
+        out = {}
+        for b, L in zip(self.ns.blocks, self.Ls):
+            rb = r[b["idx"]]
+            tid = P.curves[b["curve"]].test_id
+            if not np.all(np.isfinite(rb)):
+                out[tid] = (math.inf, rb.size)
+                continue
+            e = solve_triangular(L, rb, lower=True)
+            out[tid] = (float(e @ e), int(rb.size))
+        return out
 
     def polished_rss(self, P: Problem, M: ModelEval) -> float:
         """``whitened_rss`` after ``polish_iterations`` Levenberg-Marquardt iterations on the whitened
