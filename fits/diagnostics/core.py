@@ -205,6 +205,7 @@ def _ranking_rows(st: Step) -> list[dict]:
         c = st.confirmations.get(s.effect, {})
         out.append({"effect": s.effect, "p_value": s.p_value, "p_bootstrap": s.p_bootstrap, "p_chi2": s.p_chi2,
                     "p_adjusted": s.p_adjusted, "cv_error_ratio": c.get("cv_error_ratio"),
+                    "cv_whitened_ratio": c.get("cv_whitened_ratio"),
                     "p_refit": c.get("p_refit"), "identifiable": s.identifiable, "T": s.T,
                     "rss_ratio": s.rss_ratio, "noncentrality": s.noncentrality, "psi_hat": s.psi_hat,
                     "note": s.note or s.error})

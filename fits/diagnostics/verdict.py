@@ -66,7 +66,8 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     overruled = [s for s in sig if s.effect in confirmations and (s.effect not in refit_sig or s.effect in no_gain)
                  and confirmations[s.effect].get("refit_valid", True)]
     sig_open = [s for s in sig if s not in overruled]
-    conf = [s for s in scores if s.effect in refit_sig and _heldout_gain(confirmations[s.effect], th)]
+    conf = [s for s in scores if s.effect in refit_sig
+            and _below(confirmations[s.effect]["cv_error_ratio"], th["cv_confirm_ratio"], inclusive=True)]
     out = {"significant": [s.effect for s in sig], "confirmed": [s.effect for s in conf],
            "lack_of_fit_significant": bool(lof.get("significant")), "ambiguous_with": [], "evidence": "",
            "reasons": []}
@@ -92,8 +93,7 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
                              f"the baseline's (over the held-out groups without the best and the worst; median {confirmations[top.effect]['cv_median_ratio']:.2f} x; "
                              f"pooled {confirmations[top.effect]['cv_nmad_ratio']:.2f} x: weighted-mean CV NMAD "
                              f"{confirmations[top.effect]['cv_nmad']:.2f} % vs "
-                             f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %; in the fitted noise's metric "
-                             f"{_ratio_text(confirmations[top.effect].get('cv_whitened_ratio'))} x)"))
+                             f"{confirmations[top.effect]['cv_nmad_baseline']:.2f} %)"))
     elif lof.get("significant") or sig_open or (refit_sig - no_gain):
         why = []
         if lof.get("significant"):
@@ -122,15 +122,6 @@ def decide(scores, confirmations: dict, lof: dict, th: dict, noise: dict | None 
     out["overruled"] = [s.effect for s in overruled]
     out["refit_without_heldout_gain"] = sorted(no_gain)
     return out
-
-
-def _heldout_gain(c: dict, th: dict) -> bool:
-    """The held-out half of a confirmation: the trimmed held-out NMAD ratio ``cv_error_ratio`` <=
-    ``cv_confirm_ratio``, or the same ratio in the fitted noise's metric ``cv_whitened_ratio``
-    (``core._whitened_heldout_ratio``) <= ``cv_whitened_confirm_ratio`` (0: not used)."""
-    return (_below(c["cv_error_ratio"], th["cv_confirm_ratio"], inclusive=True)
-            or (th["cv_whitened_confirm_ratio"] > 0
-                and _below(c.get("cv_whitened_ratio"), th["cv_whitened_confirm_ratio"], inclusive=True)))
 
 
 def _below(x, limit: float, inclusive: bool = False) -> bool:

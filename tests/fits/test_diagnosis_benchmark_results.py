@@ -960,6 +960,35 @@ def test_the_provisional_development_study_as_the_docs_say():
     assert seconds == (2114, 2800)
 
 
+def test_the_whitened_development_study_as_the_docs_say():
+    """docs/diagnostics.md "The held-out error in the noise's metric: a development study on the ninth
+    final run": the 50 trials with a significant first-round refit diagnosed again at 888f536 with
+    cv_whitened_confirm_ratio = 0.9, paired with their records (summary.json is whitened_dev.study())."""
+    import numpy as np
+
+    s, rows, seconds = _paired_study("whitened_dev", "whitened_dev9")
+    assert s["n"] == 50 and s["commit"] == ["888f536"]
+    # what the rule moved, against the ninth final run without (H2)
+    assert s["moved_by_rule"] == {140018: ["unexplained", "yield_evolution", True],
+                                  140019: ["unexplained", "yield_evolution", False],
+                                  140204: ["adequate", "yield_evolution", False]}
+    named = {x: (round(rows[x]["cv_whitened_ratio"], 2), round(rows[x]["cv_error_ratio"], 2)) for x in (140018, 140019, 140204)}
+    assert named == {140018: (0.78, 1.12), 140019: (0.89, 0.91), 140204: (0.74, 1.1)}
+    sfp = next(x for x in rows[140204]["ranking"] if x["effect"] == "second_flow_process")
+    assert round(sfp["cv_whitened_ratio"], 3) == 0.905
+    assert rows[140130]["verdict"] == "missing_effect"                # the one null: unchanged
+    # the whitened ratio is less contrasted than the NMAD ratio
+    both = [(x["cv_error_ratio"], x["cv_whitened_ratio"]) for r in rows.values() for x in r["ranking"]
+            if x.get("cv_whitened_ratio") is not None and x.get("cv_error_ratio") is not None]
+    assert len(both) == 144 and sum(w < n for n, w in both) == 56
+    right = [r for r in rows.values() if r["verdict"] == "missing_effect" and r["correct"]]
+    assert len(right) == 33
+    assert round(float(np.median([r["cv_whitened_ratio"] for r in right])), 2) == 0.44
+    assert round(float(np.median([r["cv_error_ratio"] for r in right])), 2) == 0.32
+    assert rows[140012]["top_effect"] == "temperature_dependent_flow"
+    assert (round(rows[140012]["cv_error_ratio"], 2), round(rows[140012]["cv_whitened_ratio"], 2)) == (0.10, 0.79)
+
+
 def test_the_eighth_final_run_as_the_docs_say():
     """docs/diagnostics.md "The eighth final run": all 206 trials at f19f485 (held-out confirmation by
     conditions, trimmed ratio; novel rate hardening), the table, the false nulls, the misses and the

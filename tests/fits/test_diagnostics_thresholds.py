@@ -11,14 +11,14 @@ import hashlib
 from fits.diagnostics import load_thresholds
 from fits.diagnostics.verdict import THRESHOLDS_FILE
 
-SHA256 = "eb94077e13e610247299ac18c2d886a815e95caec88ab11fb4ddb61d9e06edc2"
+SHA256 = "37e4aadca329f19938faebb934dd3321129017483390680bacbb6734538b9b0e"
 
 FROZEN = {
     "alpha": 0.005, "lof_alpha": 0.005, "lof_degree": 3, "replicate_degree": 4, "noise_dynamic_rate": 100.0,
     "noise_transient_strain": 0.03, "scatter_prior_percent": 2.5, "scatter_prior_dof": 2.0,
     "bootstrap_replicates": 200, "bootstrap_seed": 20260, "bootstrap_fisher_steps": 5, "bootstrap_degenerate_mean": 0.01,
     "lambda_identifiable": 9.0, "score_max_steps": 10.0, "top_k_refit": 3, "screen_alpha": 0.05,
-    "polish_iterations": 4, "gls_iterations": 12, "cv_confirm_ratio": 0.9, "cv_whitened_confirm_ratio": 0.0, "refit_evidence_cv_ratio": 1.0, "remainder_excess_ratio": 0.5,
+    "polish_iterations": 4, "gls_iterations": 12, "cv_confirm_ratio": 0.9, "refit_evidence_cv_ratio": 1.0, "remainder_excess_ratio": 0.5,
     "ambiguity_cos": 0.9, "ambiguity_rss_gap": 0.05, "auto_max_steps": 3, "baseline_max_nfev": 1000, "refit_max_nfev": 300,
     "cv_max_nfev": 100, "min_overlap_strain": 0.01, "baseline_gn_gain_max": 0.1, "finding_z": 3.0,
     "finding_rel": 0.2, "detectable_k": 2.0,

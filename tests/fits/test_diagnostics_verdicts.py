@@ -107,7 +107,11 @@ def test_missing_effect_verdict(missing, tmp_path):
     # (V1): the excess of the lack of fit left on the model with the effect, quoted in the report
     assert 0.0 <= d["remainder"]["excess_left"] < 0.5
     assert f"{100 * d['remainder']['excess_left']:.0f} % of the first round's misfit beyond the noise remains" in rep
-    assert {"effect", "p_value", "cv_error_ratio"} <= set(d["ranking"][0])
+    assert {"effect", "p_value", "cv_error_ratio", "cv_whitened_ratio"} <= set(d["ranking"][0])
+    # the held-out error in the fitted noise's metric, reported (section 9): the pressure term lowers it
+    # too (measured 0.16; the second flow process refitted beside it 1.13)
+    w = {x["effect"]: x["cv_whitened_ratio"] for x in d["ranking"]}
+    assert 0.0 < w["pressure_dependent_flow"] < 0.5 and w["second_flow_process"] > 0.9
     assert {"model", "train_nmad", "cv_nmad", "n_params"} <= set(d["waterfall"][0])
     for f in ("report.md", "atlas_curves.png", "atlas_features.png", "atlas_heatmap.png", "waterfall.png"):
         assert (out / f).is_file(), f
