@@ -413,14 +413,15 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     ``final8``: the final6 plan on seeds 130000+ with the novel effects ``NOVEL_FINAL8`` (rate hardening
     instead of rate locking), for the held-out confirmation by conditions and the trimmed ratio (frozen
     before it is run).  ``final9``: the final8 plan on seeds 140000+, for rule (H2) of the verdict
-    (frozen before it is run)."""
+    (frozen before it is run).  ``final10``: the final8 plan on seeds 150000+, reserved for the next
+    method frozen before it is run (not run yet)."""
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which in ("final6", "final7", "final8", "final9"):
-        novel = NOVEL_FINAL8 if which in ("final8", "final9") else NOVEL
+    if which in ("final6", "final7", "final8", "final9", "final10"):
+        novel = NOVEL_FINAL8 if which in ("final8", "final9", "final10") else NOVEL
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in novel] * 8
                  + ["two:pressure_saturating"] * 8)
-        seed0 = {"final6": 110000, "final7": 120000, "final8": 130000, "final9": 140000}[which]
+        seed0 = {"final6": 110000, "final7": 120000, "final8": 130000, "final9": 140000, "final10": 150000}[which]
     elif which in ("final3", "final4", "final5"):
         specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
         seed0 = {"final3": 80000, "final4": 90000, "final5": 100000}[which]

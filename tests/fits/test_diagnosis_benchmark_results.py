@@ -628,8 +628,8 @@ def test_the_generator_still_draws_every_recorded_trial(plan, folder):
 
 
 def test_the_ninth_plan_is_the_eighth_on_fresh_seeds_and_quick8_a_subset_of_the_eighth():
-    """docs/diagnostics.md, the plans table: final9 draws what final8 draws (kinds, effects and their
-    mix), on seeds 140000+ that no other plan uses; quick8 is final8's first 12 nulls and its first
+    """docs/diagnostics.md, the plans table: final9 and final10 draw what final8 draws (kinds, effects and
+    their mix), on seeds 140000+ and 150000+ that no other plan uses; quick8 is final8's first 12 nulls and its first
     trial of each alternative form and novel effect."""
     generator, _ = _runner()
     p8, p9 = generator.trial_plan("final8"), generator.trial_plan("final9")
@@ -638,6 +638,9 @@ def test_the_ninth_plan_is_the_eighth_on_fresh_seeds_and_quick8_a_subset_of_the_
     others = set(generator.specs_by_seed("final", "final_run1", "final2", "final3", "final4", "final5", "final6",
                                           "final7", "final8", "dev", "novel_supplement"))
     assert not others & {p[0] for p in p9}
+    p10 = generator.trial_plan("final10")
+    assert [p[1:] for p in p8] == [p[1:] for p in p10] and [p[0] for p in p10] == list(range(150000, 150206))
+    assert not (others | {p[0] for p in p9}) & {p[0] for p in p10}
     q = generator.trial_plan("quick8")
     assert set(q) <= set(p8) and len(q) == 24 and sum(p[1] == "null" for p in q) == 12
     assert sorted(p[2] for p in q if p[1] != "null") == sorted(set(generator.ALT_FINAL6) | set(generator.NOVEL_FINAL8))
@@ -987,6 +990,32 @@ def test_the_whitened_development_study_as_the_docs_say():
     assert round(float(np.median([r["cv_error_ratio"] for r in right])), 2) == 0.32
     assert rows[140012]["top_effect"] == "temperature_dependent_flow"
     assert (round(rows[140012]["cv_error_ratio"], 2), round(rows[140012]["cv_whitened_ratio"], 2)) == (0.10, 0.79)
+
+
+def test_the_start_shapes_development_study_as_the_docs_say():
+    """docs/diagnostics.md "Shared start shapes in the lack of fit: a development study on the ninth
+    final run": 16 oracle-detectable `adequate` non-null trials and all 120 nulls diagnosed again at
+    888f536 with start_basis.patch (summary.json is start_dev.study())."""
+    import numpy as np
+
+    s, rows, _seconds = _paired_study("start_dev", "start_dev9")
+    assert s["n"] == 136 and s["commit"] == ["888f536"]
+    assert s["correct"] == {"alt": [0, 0, 9], "novel": [0, 1, 6], "null": [119, 118, 120], "two": [0, 1, 1]}
+    assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
+        140011: ("adequate", "unexplained"), 140107: ("adequate", "second_flow_process"),
+        140181: ("adequate", "unexplained"), 140204: ("adequate", "unexplained")}
+    assert f"{rows[140011]['lof']['p_value']:.2g}" == "5.5e-09"
+    assert rows[140011]["noise_found"]["classes"]["quasi-static"]["start_transient_percent"] < 0.005
+    assert round(rows[140107]["cv_error_ratio"], 2) == 0.56
+    sfp = next(x for x in rows[140204]["ranking"] if x["effect"] == "second_flow_process")
+    assert f"{sfp['p_refit']:.2g}" == "8.2e-25" and round(sfp["cv_error_ratio"], 3) == 0.999
+    assert rows[140130]["verdict"] == "missing_effect"                # the run's false null, unchanged
+    before = _runner()[1].load_rows(RES / "final9")
+    pa = np.array([r["lof"]["p_value"] for r in rows.values() if r["kind"] == "null"])
+    pb = np.array([before[x]["lof"]["p_value"] for x, r in rows.items() if r["kind"] == "null"])
+    assert (pb < 0.005).sum() == (pa < 0.005).sum() == 0 and ((pb < 0.05).sum(), (pa < 0.05).sum()) == (2, 1)
+    assert (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)) == (0.57, 0.60)
+    assert (RES / "start_dev9" / "start_basis.patch").read_text().count("start*{name}") == 1
 
 
 def test_the_eighth_final_run_as_the_docs_say():
