@@ -7,8 +7,10 @@ The 136 trials: the 16 non-null trials of the ninth final run that read ``adequa
 oracle that knows the noise detects their effect (where a more powerful lack of fit can gain), and all
 120 nulls (where it can lose).  ``run.py --plan final9 --only ...`` into
 ``benchmarks/results/diagnostics_v2/start_dev9/``; this script pairs each with its record in
-``final9/`` and writes ``summary.json`` there.  The ninth run's trials that were named or
-``unexplained`` were not rerun: what the change costs them is not measured.
+``final9/`` and writes ``summary.json`` there.  Of the ninth run's 70 non-null trials that were
+named or ``unexplained``, the five most at risk were rerun as well (``start_dev9_named/``): right names
+whose remainder round read ``unexplained`` (kept because they left at most half of the excess, V1),
+which a more powerful lack of fit could turn into partial explanations.
 
     python benchmarks/diagnosis_benchmark/start_dev.py
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 from paired import RES, study as paired_study, write
 
 OUT = RES / "start_dev9"
+OUT_NAMED = RES / "start_dev9_named"
 
 
 def study() -> dict:
@@ -24,8 +27,14 @@ def study() -> dict:
     return paired_study(RES / "final9", OUT, "ninth final run")
 
 
+def study_named() -> dict:
+    """The same for the five right names at risk (``start_dev9_named/``)."""
+    return paired_study(RES / "final9", OUT_NAMED, "ninth final run")
+
+
 def main():
     write(study(), OUT)
+    write(study_named(), OUT_NAMED)
 
 
 if __name__ == "__main__":

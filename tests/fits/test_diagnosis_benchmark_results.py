@@ -1016,6 +1016,16 @@ def test_the_start_shapes_development_study_as_the_docs_say():
     assert (pb < 0.005).sum() == (pa < 0.005).sum() == 0 and ((pb < 0.05).sum(), (pa < 0.05).sum()) == (2, 1)
     assert (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)) == (0.57, 0.60)
     assert (RES / "start_dev9" / "start_basis.patch").read_text().count("start*{name}") == 1
+    # the five right names at risk (remainder round unexplained, kept by V1): all kept
+    import start_dev
+
+    n = start_dev.study_named()
+    assert json.loads((RES / "start_dev9_named" / "summary.json").read_text()) == json.loads(json.dumps(n))
+    assert n["n"] == 5 and n["moved"] == {} and all(p["correct_after"] for p in n["trials"].values())
+    named = _runner()[1].load_rows(RES / "start_dev9_named")
+    left = {x: round(r["remainder"]["excess_left"], 3) for x, r in named.items()}
+    assert left == {140010: 0.007, 140012: 0.063, 140082: 0.206, 140141: 0.209, 140146: 0.012}
+    assert named[140012]["remainder"]["verdict"] == "adequate"
 
 
 def test_the_eighth_final_run_as_the_docs_say():
