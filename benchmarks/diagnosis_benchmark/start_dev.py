@@ -7,7 +7,7 @@ The 136 trials: the 16 non-null trials of the ninth final run that read ``adequa
 oracle that knows the noise detects their effect (where a more powerful lack of fit can gain), and all
 120 nulls (where it can lose).  ``run.py --plan final9 --only ...`` into
 ``benchmarks/results/diagnostics_v2/start_dev9/``; this script pairs each with its record in
-``final9/`` and writes ``summary.json`` there.  Of the ninth run's 70 non-null trials that were
+``final9/`` and writes ``summary.json`` there.  Of the ninth run's 49 non-null trials that were
 named or ``unexplained``, the five most at risk were rerun as well (``start_dev9_named/``): right names
 whose remainder round read ``unexplained`` (kept because they left at most half of the excess, V1),
 which a more powerful lack of fit could turn into partial explanations.
