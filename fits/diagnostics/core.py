@@ -279,10 +279,12 @@ def _whitened_heldout_ratio(P, an, cvb, cvm) -> tuple[float, list]:
     root-mean-square held-out error sqrt(sum e^T e / sum n) (``Analysis.heldout_whitened``: e the
     held-out prediction error whitened by the round's noise, N1), with and without the effect.
 
-    The NMAD ratio weighs every point alike, so a held-out curve's specimen scale, its Hopkinson
-    ringing or a long drift (noise the model cannot predict, the same with or without the effect)
-    dilutes the gain; here those directions count by their fitted variances, and the gain is measured
-    where the noise says the data are precise.  Returns (ratio, per-group ratios)."""
+    The NMAD ratio weighs every point alike; here a held-out curve's specimen scale, its Hopkinson
+    ringing or a long drift count by their fitted variances.  Reported, not deciding: as a second way
+    to confirm it named one right and two wrong effects on the ninth final run, and it is less
+    contrasted than the NMAD ratio (each held-out curve's own noise weighs n in e^T e whatever the
+    model; docs/diagnostics.md, "The held-out error in the noise's metric").  Returns (ratio,
+    per-group ratios)."""
     wb, wm = an.heldout_whitened(P, cvb["pred"]), an.heldout_whitened(P, cvm["pred"])
     with_g, without_g, ratios = [], [], []
     for label, ids in cvb["groups"].items():
