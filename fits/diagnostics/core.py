@@ -287,7 +287,7 @@ def _whitened_heldout_ratio(P, an, cvb, cvm) -> tuple[float, list]:
     per-group ratios)."""
     wb, wm = an.heldout_whitened(P, cvb["pred"]), an.heldout_whitened(P, cvm["pred"])
     with_g, without_g, ratios = [], [], []
-    for label, ids in cvb["groups"].items():
+    for ids in cvb["groups"].values():
         ids = [t for t in ids if t in wb]
         if not ids:
             continue

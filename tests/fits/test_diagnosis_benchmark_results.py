@@ -68,14 +68,14 @@ def _kn(x):
     return x["k"], x["n"]
 
 
-def _paired_study(module: str, folder: str):
-    """A paired development study (``paired.study`` through its script ``module``): its summary, checked
-    against the committed ``summary.json``, its rerun trials by seed, and the total diagnosis seconds
-    (before, after) over the pairs."""
+def _paired_study(module: str, folder: str, fn: str = "study"):
+    """A paired development study (``paired.study`` through the function ``fn`` of its script
+    ``module``): its summary, checked against the committed ``summary.json``, its rerun trials by seed,
+    and the total diagnosis seconds (before, after) over the pairs."""
     import importlib
 
     _, run = _runner()
-    s = importlib.import_module(module).study()
+    s = getattr(importlib.import_module(module), fn)()
     assert json.loads((RES / folder / "summary.json").read_text()) == json.loads(json.dumps(s))
     seconds = tuple(round(sum(p[k] for p in s["trials"].values())) for k in ("diagnose_s_before", "diagnose_s_after"))
     return s, run.load_rows(RES / folder), seconds
@@ -977,8 +977,7 @@ def test_the_whitened_development_study_as_the_docs_say():
                                   140204: ["adequate", "yield_evolution", False]}
     named = {x: (round(rows[x]["cv_whitened_ratio"], 2), round(rows[x]["cv_error_ratio"], 2)) for x in (140018, 140019, 140204)}
     assert named == {140018: (0.78, 1.12), 140019: (0.89, 0.91), 140204: (0.74, 1.1)}
-    sfp = next(x for x in rows[140204]["ranking"] if x["effect"] == "second_flow_process")
-    assert round(sfp["cv_whitened_ratio"], 3) == 0.905
+    assert round(_ranked(rows[140204], "second_flow_process")["cv_whitened_ratio"], 3) == 0.905
     assert rows[140130]["verdict"] == "missing_effect"                # the one null: unchanged
     # the whitened ratio is less contrasted than the NMAD ratio
     both = [(x["cv_error_ratio"], x["cv_whitened_ratio"]) for r in rows.values() for x in r["ranking"]
@@ -1007,7 +1006,7 @@ def test_the_start_shapes_development_study_as_the_docs_say():
     assert f"{rows[140011]['lof']['p_value']:.2g}" == "5.5e-09"
     assert rows[140011]["noise_found"]["classes"]["quasi-static"]["start_transient_percent"] < 0.005
     assert round(rows[140107]["cv_error_ratio"], 2) == 0.56
-    sfp = next(x for x in rows[140204]["ranking"] if x["effect"] == "second_flow_process")
+    sfp = _ranked(rows[140204], "second_flow_process")
     assert f"{sfp['p_refit']:.2g}" == "8.2e-25" and round(sfp["cv_error_ratio"], 3) == 0.999
     assert rows[140130]["verdict"] == "missing_effect"                # the run's false null, unchanged
     before = _runner()[1].load_rows(RES / "final9")
@@ -1017,12 +1016,8 @@ def test_the_start_shapes_development_study_as_the_docs_say():
     assert (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)) == (0.57, 0.60)
     assert (RES / "start_dev9" / "start_basis.patch").read_text().count("start*{name}") == 1
     # the five right names at risk (remainder round unexplained, kept by V1): all kept
-    import start_dev
-
-    n = start_dev.study_named()
-    assert json.loads((RES / "start_dev9_named" / "summary.json").read_text()) == json.loads(json.dumps(n))
+    n, named, _seconds = _paired_study("start_dev", "start_dev9_named", "study_named")
     assert n["n"] == 5 and n["moved"] == {} and all(p["correct_after"] for p in n["trials"].values())
-    named = _runner()[1].load_rows(RES / "start_dev9_named")
     left = {x: round(r["remainder"]["excess_left"], 3) for x, r in named.items()}
     assert left == {140010: 0.007, 140012: 0.063, 140082: 0.206, 140141: 0.209, 140146: 0.012}
     assert named[140012]["remainder"]["verdict"] == "adequate"
