@@ -10,16 +10,23 @@ oracle that knows the noise detects their effect (where a more powerful lack of 
 ``final9/`` and writes ``summary.json`` there.  Of the ninth run's 49 non-null trials that were
 named or ``unexplained``, the five most at risk were rerun as well (``start_dev9_named/``): right names
 whose remainder round read ``unexplained`` (kept because they left at most half of the excess, V1),
-which a more powerful lack of fit could turn into partial explanations.
+which a more powerful lack of fit could turn into partial explanations.  The other 65 non-null
+trials (44 named or ``unexplained``, 21 ``adequate`` that the oracle does not detect either) were
+rerun last (``start_dev9_rest/``), so that every one of the run's 206 trials has been diagnosed with
+the patch; ``pooled_rows()`` pools the three folders.  The ninth run itself had rule (H2), taken out
+after it; so the two trials the patch lost (140163, 140181) were diagnosed again at 4b610a7 without
+the patch (``start_dev9_control/``): both read what the ninth run read, so the losses are the patch's.
 
     python benchmarks/diagnosis_benchmark/start_dev.py
 """
 from __future__ import annotations
 
-from paired import RES, study as paired_study, write
+from paired import RES, rows, study as paired_study, write
 
 OUT = RES / "start_dev9"
 OUT_NAMED = RES / "start_dev9_named"
+OUT_REST = RES / "start_dev9_rest"
+OUT_CONTROL = RES / "start_dev9_control"
 
 
 def study() -> dict:
@@ -32,9 +39,31 @@ def study_named() -> dict:
     return paired_study(RES / "final9", OUT_NAMED, "ninth final run")
 
 
+def study_rest() -> dict:
+    """The same for the other 65 non-null trials (``start_dev9_rest/``)."""
+    return paired_study(RES / "final9", OUT_REST, "ninth final run")
+
+
+def study_control() -> dict:
+    """The two losses diagnosed again without the patch (``start_dev9_control/``)."""
+    return paired_study(RES / "final9", OUT_CONTROL, "ninth final run")
+
+
+def pooled_rows() -> dict:
+    """{seed: trial record} of the 206 trials diagnosed with the patch (the three folders pooled)."""
+    out = {}
+    for folder in (OUT, OUT_NAMED, OUT_REST):
+        r = rows(folder)
+        assert not set(out) & set(r), "a trial rerun twice"
+        out.update(r)
+    return out
+
+
 def main():
     write(study(), OUT)
     write(study_named(), OUT_NAMED)
+    write(study_rest(), OUT_REST)
+    write(study_control(), OUT_CONTROL)
 
 
 if __name__ == "__main__":

@@ -1023,6 +1023,44 @@ def test_the_start_shapes_development_study_as_the_docs_say():
     assert named[140012]["remainder"]["verdict"] == "adequate"
 
 
+def test_the_start_shapes_study_on_all_206_trials_as_the_docs_say():
+    """docs/diagnostics.md, the same study's end: the other 65 non-null trials rerun with the patch at
+    4b610a7 (start_dev9_rest/), the two losses diagnosed again without it (start_dev9_control/), and
+    the goal figures of all 206 trials against the ninth run read without (H2)."""
+    import start_dev
+
+    s, rows, _seconds = _paired_study("start_dev", "start_dev9_rest", "study_rest")
+    assert s["n"] == 65 and s["commit"] == ["4b610a7"]
+    assert s["correct"] == {"alt": [22, 21, 40], "novel": [10, 13, 18], "two": [5, 5, 7]}
+    moved = {k: (p["before"], p["after"]) for k, p in s["moved"].items()}
+    # (H2)'s four names, taken out after the ninth run, and the patch's one loss
+    assert moved == {140019: ("yield_evolution", "unexplained"), 140057: ("yield_evolution", "unexplained"),
+                     140179: ("yield_evolution", "unexplained"), 140079: ("second_flow_process", "unexplained"),
+                     140163: ("viscous_network", "adequate")}
+    before = _runner()[1].load_rows(RES / "final9")
+    assert rows[140163]["detectable"] and round(rows[140163]["oracle_noncentrality"]) == 710
+    vn_b, vn_a = _ranked(before[140163], "viscous_network"), _ranked(rows[140163], "viscous_network")
+    assert (f"{vn_b['p_value']:.2g}", f"{vn_a['p_value']:.2g}") == ("0.00066", "0.0023")
+    # without the patch both losses read what the ninth run read
+    c, crow, _ = _paired_study("start_dev", "start_dev9_control", "study_control")
+    assert c["commit"] == ["4b610a7"] and c["moved"] == {} and sorted(crow) == [140163, 140181]
+    assert crow[140163]["top_effect"] == "viscous_network" and crow[140181]["verdict"] == "adequate"
+    # all 206 trials with the patch
+    pooled = start_dev.pooled_rows()
+    assert sorted(pooled) == sorted(before)
+    g = _runner()[1].summarise(list(pooled.values()))
+    assert _kn(g["null_false_either"]) == (2, 120) and _kn(g["detectable_top1"]) == (21, 27)
+    assert _kn(g["novel_unexplained"]) == (14, 24) and _kn(g["novel_wrong_name"]) == (0, 24)
+    assert _kn(g["two_top_in_hidden"]) == (6, 8)
+    # the shipped method: the ninth run with (H2)'s four names read `unexplained`
+    h2 = {140019, 140057, 140179, 140079}
+    shipped = [dict(r, verdict="unexplained", top_effect=None, correct=r["kind"] == "novel") if x in h2 else r
+               for x, r in before.items()]
+    b = _runner()[1].summarise(shipped)
+    assert (_kn(b["null_false_either"]), _kn(b["detectable_top1"]), _kn(b["novel_unexplained"]),
+            _kn(b["novel_wrong_name"]), _kn(b["two_top_in_hidden"])) == ((1, 120), (22, 27), (13, 24), (0, 24), (5, 8))
+
+
 def test_the_eighth_final_run_as_the_docs_say():
     """docs/diagnostics.md "The eighth final run": all 206 trials at f19f485 (held-out confirmation by
     conditions, trimmed ratio; novel rate hardening), the table, the false nulls, the misses and the
