@@ -49,7 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import refsim  # noqa: E402
 
-__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_FINAL8", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "PLANS", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_FINAL8", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
            "baseline_params"]
 
 #: alternative generating forms -> the catalogue effect that should be named
@@ -388,6 +388,10 @@ def specs_by_seed(*plans: str) -> dict:
         for spec in trial_plan(name):
             out.setdefault(spec[0], spec)
     return out
+
+
+PLANS = ("final", "final_run1", "final2", "final3", "final4", "final5", "final6", "final7", "final8", "final9",
+         "final10", "dev", "quick", "quick8", "novel_supplement")   # every name trial_plan knows
 
 
 def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:

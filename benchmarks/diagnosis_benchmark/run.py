@@ -406,8 +406,7 @@ def main(argv=None):
     import generator as g
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--plan", choices=("final", "final2", "final3", "final4", "final5", "final6", "final7", "final8", "final9", "final_run1", "dev", "quick", "quick8",
-                                           "novel_supplement"), default="final")
+    ap.add_argument("--plan", choices=g.PLANS, default="final")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None)
     ap.add_argument("--summary", default=None, metavar="DIR", help="only summarise DIR/trials.jsonl")

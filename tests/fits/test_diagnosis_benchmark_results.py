@@ -646,6 +646,20 @@ def test_the_ninth_plan_is_the_eighth_on_fresh_seeds_and_quick8_a_subset_of_the_
     assert sorted(p[2] for p in q if p[1] != "null") == sorted(set(generator.ALT_FINAL6) | set(generator.NOVEL_FINAL8))
 
 
+def test_the_runner_takes_every_plan_the_generator_draws():
+    """run.py --plan offers exactly generator.PLANS, and each of them is a plan trial_plan draws (final10
+    was drawn but not offered until 2026-12-21); an unknown name is an argparse error, not a traceback."""
+    generator, run = _runner()
+    assert all(len(generator.trial_plan(p)) > 0 for p in generator.PLANS)
+    with pytest.raises(ValueError, match="unknown plan 'final11'"):
+        generator.trial_plan("final11")
+    with pytest.raises(SystemExit) as e:
+        run.main(["--plan", "final11", "--summary", str(RES / "final9")])
+    assert e.value.code == 2
+    s = run.main(["--plan", "final10", "--summary", str(RES / "final9")])   # parsed; summary only
+    assert s["n_trials"] == 206
+
+
 def test_the_specimen_scatter_prior_check_as_the_docs_say():
     """docs/diagnostics.md "The specimen-scatter prior": 18 trials of the fourth final run diagnosed
     again with a tenth of the scatter prior, and two at the frozen prior as a check of the study."""
