@@ -17,6 +17,11 @@ the patch; ``pooled_rows()`` pools the three folders.  The ninth run itself had 
 after it; so the two trials the patch lost (140163, 140181) were diagnosed again at 4b610a7 without
 the patch (``start_dev9_control/``): both read what the ninth run read, so the losses are the patch's.
 
+A single start column (``start1_basis.patch`` in ``start1_dev9/``: the start shape times 1 only, no
+covariates, so three fewer mean-model columns) was then tried on the same trials, first the five
+that moved and then the nulls and the named or ``unexplained`` trials in the run's order
+(``study_single()``; the run is resumable: ``run.py --only`` skips what is in ``trials.jsonl``).
+
     python benchmarks/diagnosis_benchmark/start_dev.py
 """
 from __future__ import annotations
@@ -27,6 +32,8 @@ OUT = RES / "start_dev9"
 OUT_NAMED = RES / "start_dev9_named"
 OUT_REST = RES / "start_dev9_rest"
 OUT_CONTROL = RES / "start_dev9_control"
+OUT_SINGLE = RES / "start1_dev9"
+H2_NAMES = (140019, 140057, 140079, 140179)   # the ninth run's (H2) names, `unexplained` without (H2)
 
 
 def study() -> dict:
@@ -49,6 +56,17 @@ def study_control() -> dict:
     return paired_study(RES / "final9", OUT_CONTROL, "ninth final run")
 
 
+def study_single() -> dict:
+    """The single start column (``start1_dev9/``), paired with the ninth run."""
+    return paired_study(RES / "final9", OUT_SINGLE, "ninth final run")
+
+
+def shipped_rows() -> dict:
+    """The ninth run's records as the shipped method reads them: (H2)'s four names `unexplained`."""
+    return {x: (dict(r, verdict="unexplained", top_effect=None, correct=r["kind"] == "novel") if x in H2_NAMES else r)
+            for x, r in rows(RES / "final9").items()}
+
+
 def pooled_rows() -> dict:
     """{seed: trial record} of the 206 trials diagnosed with the patch (the three folders pooled)."""
     out = {}
@@ -64,6 +82,7 @@ def main():
     write(study_named(), OUT_NAMED)
     write(study_rest(), OUT_REST)
     write(study_control(), OUT_CONTROL)
+    write(study_single(), OUT_SINGLE)
 
 
 if __name__ == "__main__":

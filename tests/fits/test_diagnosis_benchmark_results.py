@@ -1067,10 +1067,8 @@ def test_the_start_shapes_study_on_all_206_trials_as_the_docs_say():
     assert _kn(g["novel_unexplained"]) == (14, 24) and _kn(g["novel_wrong_name"]) == (0, 24)
     assert _kn(g["two_top_in_hidden"]) == (6, 8)
     # the shipped method: the ninth run with (H2)'s four names read `unexplained`
-    h2 = {140019, 140057, 140179, 140079}
-    shipped = [dict(r, verdict="unexplained", top_effect=None, correct=r["kind"] == "novel") if x in h2 else r
-               for x, r in before.items()]
-    b = _runner()[1].summarise(shipped)
+    assert set(start_dev.H2_NAMES) == set(moved) - {140163}
+    b = _runner()[1].summarise(list(start_dev.shipped_rows().values()))
     assert (_kn(b["null_false_either"]), _kn(b["detectable_top1"]), _kn(b["novel_unexplained"]),
             _kn(b["novel_wrong_name"]), _kn(b["two_top_in_hidden"])) == ((1, 120), (22, 27), (13, 24), (0, 24), (5, 8))
 
