@@ -1073,6 +1073,39 @@ def test_the_start_shapes_study_on_all_206_trials_as_the_docs_say():
             _kn(b["novel_wrong_name"]), _kn(b["two_top_in_hidden"])) == ((1, 120), (22, 27), (13, 24), (0, 24), (5, 8))
 
 
+def test_the_single_start_column_study_so_far_as_the_docs_say():
+    """docs/diagnostics.md, "A single start column (in progress)": 122 of the ninth run's 206 trials
+    diagnosed again at 4b610a7 with start1_basis.patch (one shared start column, no covariates),
+    against the shipped method's reading of the run (start_dev.shipped_rows)."""
+    import numpy as np
+    import start_dev
+    from paired import answer as paired_answer
+
+    s, rows, _seconds = _paired_study("start_dev", "start1_dev9", "study_single")
+    assert s["n"] == 122 and s["commit"] == ["4b610a7"]
+    assert sum(r["kind"] == "null" for r in rows.values()) == 85
+    patch = (RES / "start1_dev9" / "start1_basis.patch").read_text()
+    assert patch.count('names.append("start*1")') == 1 and "start*{name}" not in patch
+    shipped = start_dev.shipped_rows()
+    moved = {x: (paired_answer(shipped[x]), paired_answer(r)) for x, r in rows.items()
+             if paired_answer(shipped[x]) != paired_answer(r)}
+    assert moved == {140011: ("adequate", "unexplained"), 140107: ("adequate", "second_flow_process"),
+                     140204: ("adequate", "unexplained"), 140130: ("pressure_dependent_flow", "adequate")}
+    pr = (_ranked(shipped[140130], "pressure_dependent_flow"), _ranked(rows[140130], "pressure_dependent_flow"))
+    assert [f"{r['p_refit']:.2g}" for r in pr] == ["0.00047", "0.0018"]
+    # the four-column patch's two losses are not lost
+    assert rows[140163]["top_effect"] == "viscous_network" and rows[140181]["verdict"] == "adequate"
+    run = _runner()[1]
+    a, b = run.summarise(list(rows.values())), run.summarise([shipped[x] for x in rows])
+    figs = ("null_false_either", "detectable_top1", "novel_unexplained", "two_top_in_hidden")
+    assert [_kn(b[k]) for k in figs] == [(1, 85), (17, 19), (9, 10), (2, 5)]
+    assert [_kn(a[k]) for k in figs] == [(0, 85), (17, 19), (10, 10), (3, 5)]
+    pa = np.array([r["lof"]["p_value"] for r in rows.values() if r["kind"] == "null"])
+    pb = np.array([shipped[x]["lof"]["p_value"] for x, r in rows.items() if r["kind"] == "null"])
+    assert ((pb < 0.005).sum(), (pa < 0.005).sum(), (pb < 0.05).sum(), (pa < 0.05).sum()) == (0, 0, 1, 0)
+    assert (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)) == (0.59, 0.58)
+
+
 def test_the_eighth_final_run_as_the_docs_say():
     """docs/diagnostics.md "The eighth final run": all 206 trials at f19f485 (held-out confirmation by
     conditions, trimmed ratio; novel rate hardening), the table, the false nulls, the misses and the
