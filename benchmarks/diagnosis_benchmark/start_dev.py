@@ -19,7 +19,8 @@ the patch (``start_dev9_control/``): both read what the ninth run read, so the l
 
 A single start column (``start1_basis.patch`` in ``start1_dev9/``: the start shape times 1 only, no
 covariates, so three fewer mean-model columns) was then tried on the same trials, first the five
-that moved and then the nulls and the named or ``unexplained`` trials in the run's order
+that moved, then nine named trials, then the nulls and the other named or ``unexplained`` trials in
+the run's order
 (``study_single()``; the run is resumable: ``run.py --only`` skips what is in ``trials.jsonl``).
 
     python benchmarks/diagnosis_benchmark/start_dev.py
