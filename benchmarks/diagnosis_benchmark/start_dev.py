@@ -21,15 +21,17 @@ A single start column (``start1_basis.patch`` in ``start1_dev9/``: the start sha
 covariates, so three fewer mean-model columns) was then tried on the same trials, first the five
 that moved, then nine named trials, then the nulls and the other named or ``unexplained`` trials in
 the run's order
-(``study_single()``; the run is resumable: ``run.py --only`` skips what is in ``trials.jsonl``).
+(``study(OUT_SINGLE)``; the run is resumable: ``run.py --only`` skips what is in ``trials.jsonl``).
 
     python benchmarks/diagnosis_benchmark/start_dev.py
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 from paired import RES, rows, study as paired_study, write
 
-OUT = RES / "start_dev9"
+OUT = RES / "start_dev9"            # the 136 trials of the first rerun (four start columns)
 OUT_NAMED = RES / "start_dev9_named"
 OUT_REST = RES / "start_dev9_rest"
 OUT_CONTROL = RES / "start_dev9_control"
@@ -37,29 +39,10 @@ OUT_SINGLE = RES / "start1_dev9"
 H2_NAMES = (140019, 140057, 140079, 140179)   # the ninth run's (H2) names, `unexplained` without (H2)
 
 
-def study() -> dict:
-    """The paired verdicts {seed: before/after} and the counts of right answers (``paired.study``)."""
-    return paired_study(RES / "final9", OUT, "ninth final run")
-
-
-def study_named() -> dict:
-    """The same for the five right names at risk (``start_dev9_named/``)."""
-    return paired_study(RES / "final9", OUT_NAMED, "ninth final run")
-
-
-def study_rest() -> dict:
-    """The same for the other 65 non-null trials (``start_dev9_rest/``)."""
-    return paired_study(RES / "final9", OUT_REST, "ninth final run")
-
-
-def study_control() -> dict:
-    """The two losses diagnosed again without the patch (``start_dev9_control/``)."""
-    return paired_study(RES / "final9", OUT_CONTROL, "ninth final run")
-
-
-def study_single() -> dict:
-    """The single start column (``start1_dev9/``), paired with the ninth run."""
-    return paired_study(RES / "final9", OUT_SINGLE, "ninth final run")
+def study(out: Path = OUT) -> dict:
+    """The paired verdicts {seed: before/after} and the counts of right answers (``paired.study``) of
+    the rerun in ``out``, one of the ``OUT*`` folders, against the ninth run."""
+    return paired_study(RES / "final9", out, "ninth final run")
 
 
 def shipped_rows() -> dict:
@@ -79,11 +62,8 @@ def pooled_rows() -> dict:
 
 
 def main():
-    write(study(), OUT)
-    write(study_named(), OUT_NAMED)
-    write(study_rest(), OUT_REST)
-    write(study_control(), OUT_CONTROL)
-    write(study_single(), OUT_SINGLE)
+    for out in (OUT, OUT_NAMED, OUT_REST, OUT_CONTROL, OUT_SINGLE):
+        write(study(out), out)
 
 
 if __name__ == "__main__":

@@ -68,17 +68,34 @@ def _kn(x):
     return x["k"], x["n"]
 
 
-def _paired_study(module: str, folder: str, fn: str = "study"):
-    """A paired development study (``paired.study`` through the function ``fn`` of its script
-    ``module``): its summary, checked against the committed ``summary.json``, its rerun trials by seed,
-    and the total diagnosis seconds (before, after) over the pairs."""
+def _paired_study(module: str, folder: str, by_folder: bool = False):
+    """A paired development study (``paired.study`` through the ``study`` function of its script
+    ``module``; ``study(RES / folder)`` when the script has one study per folder, ``by_folder``): its
+    summary, checked against the committed ``summary.json``, its rerun trials by seed, and the total
+    diagnosis seconds (before, after) over the pairs."""
     import importlib
 
     _, run = _runner()
-    s = getattr(importlib.import_module(module), fn)()
+    mod = importlib.import_module(module)
+    s = mod.study(RES / folder) if by_folder else mod.study()
     assert json.loads((RES / folder / "summary.json").read_text()) == json.loads(json.dumps(s))
     seconds = tuple(round(sum(p[k] for p in s["trials"].values())) for k in ("diagnose_s_before", "diagnose_s_after"))
     return s, run.load_rows(RES / folder), seconds
+
+
+def _moved(s):
+    """{seed: (answer before, answer after)} of a paired study's trials whose answer moved."""
+    return {k: (p["before"], p["after"]) for k, p in s["moved"].items()}
+
+
+def _null_lof_calibration(rows, before):
+    """The nulls' lack-of-fit p-values before -> after over the rerun ``rows``: the counts below 0.005
+    and below 0.05 and the medians (2 decimals), each as (before, after)."""
+
+    pa = np.array([r["lof"]["p_value"] for r in rows.values() if r["kind"] == "null"])
+    pb = np.array([before[x]["lof"]["p_value"] for x, r in rows.items() if r["kind"] == "null"])
+    return (((pb < 0.005).sum(), (pa < 0.005).sum()), ((pb < 0.05).sum(), (pa < 0.05).sum()),
+            (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)))
 
 
 def _per_noise(s):
@@ -944,7 +961,7 @@ def test_the_conditions_development_study_as_the_docs_say():
     s, rows, seconds = _paired_study("conditions_dev", "conditions_dev")
     assert s["n"] == 19 and s["commit"] == ["c9ae39b"]
     assert s["correct"] == {"alt": [0, 2, 2], "novel": [9, 9, 14], "null": [0, 1, 2], "two": [1, 1, 1]}
-    assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
+    assert _moved(s) == {
         120012: ("adequate", "temperature_dependent_flow"), 120032: ("rate_dependent_modulus", "unexplained"),
         120087: ("pressure_dependent_flow", "adequate"), 120146: ("unexplained", "temperature_dependent_flow")}
     assert round(_ranked(rows[120012], "temperature_dependent_flow")["cv_error_ratio"], 3) == 0.275
@@ -962,7 +979,7 @@ def test_the_provisional_development_study_as_the_docs_say():
     s, rows, seconds = _paired_study("provisional_dev", "provisional_dev")
     assert s["n"] == 24 and s["commit"] == ["b4a6677"]
     assert s["correct"] == {"alt": [0, 3, 5], "novel": [16, 15, 16], "null": [0, 0, 1], "two": [0, 0, 2]}
-    assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
+    assert _moved(s) == {
         130042: ("unexplained", "yield_evolution"), 130082: ("unexplained", "yield_evolution"),
         130120: ("unexplained", "thermal_softening"), 130129: ("unexplained", "thermal_softening")}
     named = {x: (round(rows[x]["remainder"]["excess_left"], 3), round(rows[x]["cv_error_ratio"], 3))
@@ -981,7 +998,6 @@ def test_the_whitened_development_study_as_the_docs_say():
     """docs/diagnostics.md "The held-out error in the noise's metric: a development study on the ninth
     final run": the 50 trials with a significant first-round refit diagnosed again at 888f536 with
     cv_whitened_confirm_ratio = 0.9, paired with their records (summary.json is whitened_dev.study())."""
-    import numpy as np
 
     s, rows, seconds = _paired_study("whitened_dev", "whitened_dev9")
     assert s["n"] == 50 and s["commit"] == ["888f536"]
@@ -1009,12 +1025,11 @@ def test_the_start_shapes_development_study_as_the_docs_say():
     """docs/diagnostics.md "Shared start shapes in the lack of fit: a development study on the ninth
     final run": 16 oracle-detectable `adequate` non-null trials and all 120 nulls diagnosed again at
     888f536 with start_basis.patch (summary.json is start_dev.study())."""
-    import numpy as np
 
     s, rows, _seconds = _paired_study("start_dev", "start_dev9")
     assert s["n"] == 136 and s["commit"] == ["888f536"]
     assert s["correct"] == {"alt": [0, 0, 9], "novel": [0, 1, 6], "null": [119, 118, 120], "two": [0, 1, 1]}
-    assert {k: (p["before"], p["after"]) for k, p in s["moved"].items()} == {
+    assert _moved(s) == {
         140011: ("adequate", "unexplained"), 140107: ("adequate", "second_flow_process"),
         140181: ("adequate", "unexplained"), 140204: ("adequate", "unexplained")}
     assert f"{rows[140011]['lof']['p_value']:.2g}" == "5.5e-09"
@@ -1023,14 +1038,12 @@ def test_the_start_shapes_development_study_as_the_docs_say():
     sfp = _ranked(rows[140204], "second_flow_process")
     assert f"{sfp['p_refit']:.2g}" == "8.2e-25" and round(sfp["cv_error_ratio"], 3) == 0.999
     assert rows[140130]["verdict"] == "missing_effect"                # the run's false null, unchanged
-    before = _runner()[1].load_rows(RES / "final9")
-    pa = np.array([r["lof"]["p_value"] for r in rows.values() if r["kind"] == "null"])
-    pb = np.array([before[x]["lof"]["p_value"] for x, r in rows.items() if r["kind"] == "null"])
-    assert (pb < 0.005).sum() == (pa < 0.005).sum() == 0 and ((pb < 0.05).sum(), (pa < 0.05).sum()) == (2, 1)
-    assert (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)) == (0.57, 0.60)
+    below_005, below_05, median = _null_lof_calibration(rows, _runner()[1].load_rows(RES / "final9"))
+    assert below_005 == (0, 0) and below_05 == (2, 1)
+    assert median == (0.57, 0.60)
     assert (RES / "start_dev9" / "start_basis.patch").read_text().count("start*{name}") == 1
     # the five right names at risk (remainder round unexplained, kept by V1): all kept
-    n, named, _seconds = _paired_study("start_dev", "start_dev9_named", "study_named")
+    n, named, _seconds = _paired_study("start_dev", "start_dev9_named", by_folder=True)
     assert n["n"] == 5 and n["moved"] == {} and all(p["correct_after"] for p in n["trials"].values())
     left = {x: round(r["remainder"]["excess_left"], 3) for x, r in named.items()}
     assert left == {140010: 0.007, 140012: 0.063, 140082: 0.206, 140141: 0.209, 140146: 0.012}
@@ -1043,10 +1056,10 @@ def test_the_start_shapes_study_on_all_206_trials_as_the_docs_say():
     the goal figures of all 206 trials against the ninth run read without (H2)."""
     import start_dev
 
-    s, rows, _seconds = _paired_study("start_dev", "start_dev9_rest", "study_rest")
+    s, rows, _seconds = _paired_study("start_dev", "start_dev9_rest", by_folder=True)
     assert s["n"] == 65 and s["commit"] == ["4b610a7"]
     assert s["correct"] == {"alt": [22, 21, 40], "novel": [10, 13, 18], "two": [5, 5, 7]}
-    moved = {k: (p["before"], p["after"]) for k, p in s["moved"].items()}
+    moved = _moved(s)
     # (H2)'s four names, taken out after the ninth run, and the patch's one loss
     assert moved == {140019: ("yield_evolution", "unexplained"), 140057: ("yield_evolution", "unexplained"),
                      140179: ("yield_evolution", "unexplained"), 140079: ("second_flow_process", "unexplained"),
@@ -1056,7 +1069,7 @@ def test_the_start_shapes_study_on_all_206_trials_as_the_docs_say():
     vn_b, vn_a = _ranked(before[140163], "viscous_network"), _ranked(rows[140163], "viscous_network")
     assert (f"{vn_b['p_value']:.2g}", f"{vn_a['p_value']:.2g}") == ("0.00066", "0.0023")
     # without the patch both losses read what the ninth run read
-    c, crow, _ = _paired_study("start_dev", "start_dev9_control", "study_control")
+    c, crow, _ = _paired_study("start_dev", "start_dev9_control", by_folder=True)
     assert c["commit"] == ["4b610a7"] and c["moved"] == {} and sorted(crow) == [140163, 140181]
     assert crow[140163]["top_effect"] == "viscous_network" and crow[140181]["verdict"] == "adequate"
     # all 206 trials with the patch
@@ -1077,11 +1090,10 @@ def test_the_single_start_column_study_so_far_as_the_docs_say():
     """docs/diagnostics.md, "A single start column (in progress)": 122 of the ninth run's 206 trials
     diagnosed again at 4b610a7 with start1_basis.patch (one shared start column, no covariates),
     against the shipped method's reading of the run (start_dev.shipped_rows)."""
-    import numpy as np
     import start_dev
     from paired import answer as paired_answer
 
-    s, rows, _seconds = _paired_study("start_dev", "start1_dev9", "study_single")
+    s, rows, _seconds = _paired_study("start_dev", "start1_dev9", by_folder=True)
     assert s["n"] == 122 and s["commit"] == ["4b610a7"]
     assert sum(r["kind"] == "null" for r in rows.values()) == 85
     patch = (RES / "start1_dev9" / "start1_basis.patch").read_text()
@@ -1100,10 +1112,9 @@ def test_the_single_start_column_study_so_far_as_the_docs_say():
     figs = ("null_false_either", "detectable_top1", "novel_unexplained", "two_top_in_hidden")
     assert [_kn(b[k]) for k in figs] == [(1, 85), (17, 19), (9, 10), (2, 5)]
     assert [_kn(a[k]) for k in figs] == [(0, 85), (17, 19), (10, 10), (3, 5)]
-    pa = np.array([r["lof"]["p_value"] for r in rows.values() if r["kind"] == "null"])
-    pb = np.array([shipped[x]["lof"]["p_value"] for x, r in rows.items() if r["kind"] == "null"])
-    assert ((pb < 0.005).sum(), (pa < 0.005).sum(), (pb < 0.05).sum(), (pa < 0.05).sum()) == (0, 0, 1, 0)
-    assert (round(float(np.median(pb)), 2), round(float(np.median(pa)), 2)) == (0.59, 0.58)
+    below_005, below_05, median = _null_lof_calibration(rows, shipped)
+    assert below_005 == (0, 0) and below_05 == (1, 0)
+    assert median == (0.59, 0.58)
 
 
 def test_the_eighth_final_run_as_the_docs_say():
