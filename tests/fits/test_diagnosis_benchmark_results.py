@@ -1086,35 +1086,44 @@ def test_the_start_shapes_study_on_all_206_trials_as_the_docs_say():
             _kn(b["novel_wrong_name"]), _kn(b["two_top_in_hidden"])) == ((1, 120), (22, 27), (13, 24), (0, 24), (5, 8))
 
 
-def test_the_single_start_column_study_so_far_as_the_docs_say():
-    """docs/diagnostics.md, "A single start column (in progress)": 122 of the ninth run's 206 trials
-    diagnosed again at 4b610a7 with start1_basis.patch (one shared start column, no covariates),
-    against the shipped method's reading of the run (start_dev.shipped_rows)."""
+def test_the_single_start_column_study_as_the_docs_say():
+    """docs/diagnostics.md, "A single start column": all 206 trials of the ninth run diagnosed again at
+    4b610a7 with start1_basis.patch (one shared start column, no covariates), against the shipped
+    method's reading of the run (start_dev.shipped_rows); not adopted (140173 lost)."""
     import start_dev
     from paired import answer as paired_answer
 
     s, rows, _seconds = _paired_study("start_dev", "start1_dev9", by_folder=True)
-    assert s["n"] == 122 and s["commit"] == ["4b610a7"]
-    assert sum(r["kind"] == "null" for r in rows.values()) == 85
+    assert s["n"] == 206 and s["commit"] == ["4b610a7"]
+    assert sum(r["kind"] == "null" for r in rows.values()) == 120
     patch = (RES / "start1_dev9" / "start1_basis.patch").read_text()
     assert patch.count('names.append("start*1")') == 1 and "start*{name}" not in patch
     shipped = start_dev.shipped_rows()
+    assert set(rows) == set(shipped)
     moved = {x: (paired_answer(shipped[x]), paired_answer(r)) for x, r in rows.items()
              if paired_answer(shipped[x]) != paired_answer(r)}
     assert moved == {140011: ("adequate", "unexplained"), 140107: ("adequate", "second_flow_process"),
-                     140204: ("adequate", "unexplained"), 140130: ("pressure_dependent_flow", "adequate")}
+                     140204: ("adequate", "unexplained"), 140130: ("pressure_dependent_flow", "adequate"),
+                     140173: ("unexplained", "second_flow_process")}
     pr = (_ranked(shipped[140130], "pressure_dependent_flow"), _ranked(rows[140130], "pressure_dependent_flow"))
     assert [f"{r['p_refit']:.2g}" for r in pr] == ["0.00047", "0.0018"]
+    # the loss: a novel back stress named by its refit (score p not significant after Holm), under a
+    # noise fit whose start transient fell 1.27 % -> 0.30 % and did not converge
+    lost = rows[140173]
+    sfp = _ranked(lost, "second_flow_process")
+    assert (f"{sfp['p_adjusted']:.2g}", f"{sfp['p_refit']:.2g}", f"{sfp['cv_error_ratio']:.2f}") == ("0.065", "0.00029", "0.62")
+    qs = [r["noise_found"]["classes"]["quasi-static"]["start_transient_percent"] for r in (shipped[140173], lost)]
+    assert [round(x, 2) for x in qs] == [1.27, 0.30] and lost["noise_found"]["converged"] is False
     # the four-column patch's two losses are not lost
     assert rows[140163]["top_effect"] == "viscous_network" and rows[140181]["verdict"] == "adequate"
     run = _runner()[1]
     a, b = run.summarise(list(rows.values())), run.summarise([shipped[x] for x in rows])
-    figs = ("null_false_either", "detectable_top1", "novel_unexplained", "two_top_in_hidden")
-    assert [_kn(b[k]) for k in figs] == [(1, 85), (17, 19), (9, 10), (2, 5)]
-    assert [_kn(a[k]) for k in figs] == [(0, 85), (17, 19), (10, 10), (3, 5)]
+    figs = ("null_false_either", "detectable_top1", "novel_unexplained", "novel_wrong_name", "two_top_in_hidden")
+    assert [_kn(b[k]) for k in figs] == [(1, 120), (22, 27), (13, 24), (0, 24), (5, 8)]
+    assert [_kn(a[k]) for k in figs] == [(0, 120), (22, 27), (13, 24), (1, 24), (6, 8)]
     below_005, below_05, median = _null_lof_calibration(rows, shipped)
-    assert below_005 == (0, 0) and below_05 == (1, 0)
-    assert median == (0.59, 0.58)
+    assert below_005 == (0, 0) and below_05 == (2, 0)
+    assert median == (0.57, 0.58)
 
 
 def test_the_eighth_final_run_as_the_docs_say():
