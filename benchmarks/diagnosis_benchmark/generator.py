@@ -49,7 +49,7 @@ sys.path.insert(0, str(HERE))
 
 import refsim  # noqa: E402
 
-__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "PLANS", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_FINAL8", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
+__all__ = ["Trial", "draw_trial", "make_testset", "trial_plan", "PLANS", "SEEDED_PLANS", "ALT", "ALT_FINAL6", "CATALOGUE_NAME_OF", "NOVEL", "NOVEL_FINAL8", "NOVEL_SUPPLEMENT", "NOISE_TYPES",
            "baseline_params"]
 
 #: alternative generating forms -> the catalogue effect that should be named
@@ -390,8 +390,13 @@ def specs_by_seed(*plans: str) -> dict:
     return out
 
 
-PLANS = ("final", "final_run1", "final2", "final3", "final4", "final5", "final6", "final7", "final8", "final9",
-         "final10", "dev", "quick", "quick8", "novel_supplement")   # every name trial_plan knows
+#: the seeded full plans: name -> (the plan family whose composition it draws, first seed)
+SEEDED_PLANS = {"final": ("final", 60000), "final_run1": ("final", 50000), "final2": ("final", 70000),
+                "final3": ("final3", 80000), "final4": ("final3", 90000), "final5": ("final3", 100000),
+                "final6": ("final6", 110000), "final7": ("final6", 120000), "final8": ("final8", 130000),
+                "final9": ("final8", 140000), "final10": ("final8", 150000), "dev": ("dev", 20000)}
+#: every name trial_plan knows (it refuses any other before drawing)
+PLANS = tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement")
 
 
 def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
@@ -419,23 +424,11 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     before it is run).  ``final9``: the final8 plan on seeds 140000+, for rule (H2) of the verdict
     (frozen before it is run).  ``final10``: the final8 plan on seeds 150000+, reserved for the next
     method frozen before it is run (not run yet)."""
+    if which not in PLANS:
+        raise ValueError(f"unknown plan {which!r} (the plans: {', '.join(PLANS)})")
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which in ("final6", "final7", "final8", "final9", "final10"):
-        novel = NOVEL_FINAL8 if which in ("final8", "final9", "final10") else NOVEL
-        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in novel] * 8
-                 + ["two:pressure_saturating"] * 8)
-        seed0 = {"final6": 110000, "final7": 120000, "final8": 130000, "final9": 140000, "final10": 150000}[which]
-    elif which in ("final3", "final4", "final5"):
-        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
-        seed0 = {"final3": 80000, "final4": 90000, "final5": 100000}[which]
-    elif which in ("final", "final_run1", "final2"):
-        specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
-        seed0 = {"final": 60000, "final_run1": 50000, "final2": 70000}[which]
-    elif which == "dev":
-        specs = ["null"] * 30 + [f"alt:{a}" for a in sorted(ALT)] * 2 + [f"novel:{n}" for n in NOVEL] * 2 + ["two"] * 2
-        seed0 = 20000
-    elif which in ("quick", "quick8"):
+    if which in ("quick", "quick8"):
         full = trial_plan("final" if which == "quick" else "final8")
         nulls = [p for p in full if p[1] == "null"][:12]
         seen, rest = set(), []
@@ -444,8 +437,17 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
                 seen.add(p[2])
                 rest.append(p)
         return nulls + rest
-    else:
-        raise ValueError(f"unknown plan {which!r}")
+    family, seed0 = SEEDED_PLANS[which]
+    if family in ("final6", "final8"):
+        novel = NOVEL_FINAL8 if family == "final8" else NOVEL
+        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT_FINAL6)] * 6 + [f"novel:{n}" for n in novel] * 8
+                 + ["two:pressure_saturating"] * 8)
+    elif family == "final3":
+        specs = (["null"] * 120 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
+    elif family == "final":
+        specs = (["null"] * 84 + [f"alt:{a}" for a in sorted(ALT)] * 6 + [f"novel:{n}" for n in NOVEL] * 8 + ["two"] * 8)
+    else:  # dev
+        specs = ["null"] * 30 + [f"alt:{a}" for a in sorted(ALT)] * 2 + [f"novel:{n}" for n in NOVEL] * 2 + ["two"] * 2
     # interleave kinds so that an interrupted run has a bit of everything
     order = np.random.default_rng(12345).permutation(len(specs))
     plan = []

@@ -675,6 +675,15 @@ def test_the_runner_takes_every_plan_the_generator_draws():
     assert e.value.code == 2
     s = run.main(["--plan", "final10", "--summary", str(RES / "final9")])   # parsed; summary only
     assert s["n_trials"] == 206
+    # one table of the seeded plans (SEEDED_PLANS): every committed final run's trials are its plan's
+    # (seed and kind), from the plan's first seed on
+    for name, (_family, seed0) in generator.SEEDED_PLANS.items():
+        plan = {seed: kind for seed, kind, _eff in generator.trial_plan(name)}
+        assert min(plan) == seed0 and max(plan) == seed0 + len(plan) - 1, name
+        f = RES / name / "trials.jsonl"
+        if f.exists():
+            rows = [json.loads(x) for x in f.read_text().splitlines() if x.strip()]
+            assert all(plan[r["seed"]] == r["kind"] for r in rows), name
 
 
 def test_the_specimen_scatter_prior_check_as_the_docs_say():
