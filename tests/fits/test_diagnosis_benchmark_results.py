@@ -1202,3 +1202,31 @@ def test_the_ninth_final_run_as_the_docs_say():
     assert h2 == {140019: ("yield_evolution", False, 0.46), 140057: ("yield_evolution", False, 0.4),
                   140079: ("second_flow_process", False, 0.0), 140179: ("yield_evolution", False, 0.29)}
     assert {rows[x]["kind"] for x in h2} == {"novel", "alt"} and not any(rows[x]["detectable"] for x in h2)
+
+
+def test_the_operating_curve_of_alpha_as_the_docs_say():
+    """docs/diagnostics.md "The operating curve of alpha": the eighth and ninth runs' records read
+    again by verdict.decide at four levels (alpha_dev.py, no diagnosis rerun); the committed summary
+    is what the script writes now, the check at the shipped level, and the pooled figures."""
+    import alpha_dev
+    import start_dev
+
+    s = alpha_dev.study()
+    assert json.loads((RES / "alpha_dev" / "summary.json").read_text()) == json.loads(json.dumps(s))
+    # at the shipped level the re-reading gives the recorded answers, but for an invalid refit not on
+    # file (130088) and the ninth run's (H2) names, which the shipped method reads `unexplained`
+    assert s["check"]["final8"]["disagree"] == [130088]
+    assert s["check"]["final9"]["disagree"] == sorted(start_dev.H2_NAMES)
+    pooled = {a: s["by_level"][str(a)]["pooled"] for a in alpha_dev.LEVELS}
+    keys = ("null_false_either", "detectable_top1", "detectable_wrong_name", "novel_unexplained", "novel_named")
+    assert [pooled[0.005][k] for k in keys] == [[3, 240, 0], [44, 54, 0], [1, 54, 0], [28, 48, 0], [2, 48, 0]]
+    assert [pooled[0.01][k] for k in keys] == [[4, 240, 0], [45, 54, 1], [1, 54, 0], [28, 48, 0], [2, 48, 0]]
+    assert [pooled[0.02][k] for k in keys] == [[5, 240, 0], [45, 54, 1], [1, 54, 0], [29, 48, 0], [3, 48, 1]]
+    assert [pooled[0.05][k] for k in keys] == [[7, 240, 1], [46, 54, 2], [2, 54, 1], [29, 48, 0], [3, 48, 1]]
+    # the detectable alternative forms that move at 0.05: two right names (140102 a rate power-law
+    # modulus, 140153 an Eyring process) and a wrong one (130061, an Eyring process), none of them
+    # with its second round on file
+    moved = {m["seed"]: (m["at_level"], m["second_round_known"]) for m in s["moved"]["0.05"]
+             if m["kind"] == "alt" and m["detectable"]}
+    assert moved == {130061: ("viscous_network", False), 140102: ("rate_dependent_modulus", False),
+                     140153: ("second_flow_process", False)}
