@@ -28,39 +28,18 @@ from __future__ import annotations
 
 import json
 
-from paired import RES, answer, rows
+from paired import RES, answer, decide_from_record, rows
 
 from fits.diagnostics import verdict
-from fits.diagnostics.ranking import CandidateScore
 
 RUNS = ("final8", "final9")
 LEVELS = (0.005, 0.01, 0.02, 0.05)
 OUT = RES / "alpha_dev"
 
 
-def first_round(rec: dict, th: dict) -> dict:
-    """``verdict.decide`` on the record's ranking (Holm p, identifiability, refit p, held-out ratio)
-    and lack-of-fit p, every refit taken as valid (the record does not say)."""
-    nan = float("nan")
-    scores, confirmations = [], {}
-    for r in rec.get("ranking") or []:
-        if r.get("p_adjusted") is None:
-            continue
-        scores.append(CandidateScore(effect=r["effect"], k=1, p_value=r["p_value"], p_adjusted=r["p_adjusted"],
-                                     identifiable=bool(r.get("identifiable"))))
-        if r.get("p_refit") is not None:
-            confirmations[r["effect"]] = {"p_refit": r["p_refit"], "cv_error_ratio": r.get("cv_error_ratio"),
-                                          "refit_valid": True, "rss_ratio_refit": nan, "cv_median_ratio": nan,
-                                          "cv_nmad_ratio": nan, "cv_nmad": nan, "cv_nmad_baseline": nan}
-    p_lof = (rec.get("lof") or {}).get("p_value", 1.0)
-    out = verdict.decide(scores, confirmations, {"p_value": p_lof, "significant": p_lof < th["lof_alpha"]}, th)
-    out["p_refit"] = {e: c["p_refit"] for e, c in confirmations.items()}
-    return out
-
-
 def reread(rec: dict, th: dict) -> tuple[str, bool]:
     """(answer, second round known) of a trial record at the thresholds ``th``."""
-    d = first_round(rec, th)
+    d = decide_from_record(rec, th)
     if d["verdict"] != "missing_effect":
         return d["verdict"], True
     recorded = rec.get("partial_effect") or (rec["top_effect"] if rec["verdict"] == "missing_effect" else None)

@@ -27,8 +27,9 @@ import math
 from collections import Counter
 from pathlib import Path
 
+from paired import decide_from_record
+
 from fits.diagnostics import verdict
-from fits.diagnostics.ranking import CandidateScore
 
 ROOT = Path(__file__).resolve().parents[2]
 RUNS = ("final3", "final4", "final5")
@@ -49,24 +50,7 @@ def first_round(rec: dict, th: dict, h1: bool) -> str:
     then; it is passed as a huge finite ratio (evidence, never a confirmation)."""
     if not h1:
         th = {**th, "refit_evidence_cv_ratio": math.inf}
-    nan = float("nan")
-    scores, confirmations = [], {}
-    for r in rec.get("ranking") or []:
-        if r.get("p_adjusted") is None:
-            continue
-        scores.append(CandidateScore(effect=r["effect"], k=1, p_value=r["p_value"], p_adjusted=r["p_adjusted"],
-                                     identifiable=bool(r.get("identifiable"))))
-        if r.get("p_refit") is None:
-            continue
-        cv = r.get("cv_error_ratio")
-        if cv is None and not h1:
-            cv = NOT_COMPUTED_BEFORE_H1
-        confirmations[r["effect"]] = {"p_refit": r["p_refit"], "cv_error_ratio": cv, "refit_valid": True,
-                                      "rss_ratio_refit": nan, "cv_median_ratio": nan, "cv_nmad_ratio": nan,
-                                      "cv_nmad": nan, "cv_nmad_baseline": nan}
-    p_lof = (rec.get("lof") or {}).get("p_value", 1.0)
-    lof = {"p_value": p_lof, "significant": p_lof < th["lof_alpha"]}
-    return verdict.decide(scores, confirmations, lof, th)["verdict"]
+    return decide_from_record(rec, th, None if h1 else NOT_COMPUTED_BEFORE_H1)["verdict"]
 
 
 def study() -> dict:

@@ -6,6 +6,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from fits.diagnostics import verdict
+from fits.diagnostics.ranking import CandidateScore
+
 ROOT = Path(__file__).resolve().parents[2]
 RES = ROOT / "benchmarks" / "results" / "diagnostics_v2"
 
@@ -47,3 +50,30 @@ def write(s: dict, out: Path) -> None:
     print(f"{s['n']} trials at {s['commit']}; right before/after/of: {s['correct']}")
     for seed, p in s["moved"].items():
         print(f"  {seed} {p['kind']} {p['hidden']}: {p['before']} -> {p['after']}")
+
+
+def decide_from_record(rec: dict, th: dict, cv_if_missing: float | None = None) -> dict:
+    """``fits.diagnostics.verdict.decide`` on what a trial record holds: per candidate its Holm-adjusted
+    score p, identifiability, refit p and held-out ratio, and the lack-of-fit p (the record studies
+    ``heldout_dev.py`` and ``alpha_dev.py``).  Every refit is taken as valid (the record does not say;
+    an invalid refit overrules nothing).  The directions and the refitted RSS, which only choose which
+    of several confirmed effects is the top one and are not on file, are given as missing; the
+    refit p-values are returned beside the decision (``p_refit``).  A held-out ratio that was not
+    computed is ``cv_if_missing``."""
+    nan = float("nan")
+    scores, confirmations = [], {}
+    for r in rec.get("ranking") or []:
+        if r.get("p_adjusted") is None:
+            continue
+        scores.append(CandidateScore(effect=r["effect"], k=1, p_value=r["p_value"], p_adjusted=r["p_adjusted"],
+                                     identifiable=bool(r.get("identifiable"))))
+        if r.get("p_refit") is None:
+            continue
+        cv = r.get("cv_error_ratio")
+        confirmations[r["effect"]] = {"p_refit": r["p_refit"], "cv_error_ratio": cv_if_missing if cv is None else cv,
+                                      "refit_valid": True, "rss_ratio_refit": nan, "cv_median_ratio": nan,
+                                      "cv_nmad_ratio": nan, "cv_nmad": nan, "cv_nmad_baseline": nan}
+    p_lof = (rec.get("lof") or {}).get("p_value", 1.0)
+    out = verdict.decide(scores, confirmations, {"p_value": p_lof, "significant": p_lof < th["lof_alpha"]}, th)
+    out["p_refit"] = {e: c["p_refit"] for e, c in confirmations.items()}
+    return out

@@ -1230,3 +1230,7 @@ def test_the_operating_curve_of_alpha_as_the_docs_say():
              if m["kind"] == "alt" and m["detectable"]}
     assert moved == {130061: ("viscous_network", False), 140102: ("rate_dependent_modulus", False),
                      140153: ("second_flow_process", False)}
+    # the novel misses of the ninth run are below detection: clean misfit 0.1-1.8 x the noise
+    misses = [r for r in start_dev.shipped_rows().values() if r["kind"] == "novel" and not r["correct"]]
+    assert len(misses) == 11 and not any(r["detectable"] for r in misses)
+    assert [round(f(r["clean_misfit_over_noise"] for r in misses), 1) for f in (min, max)] == [0.1, 1.8]
