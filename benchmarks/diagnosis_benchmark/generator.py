@@ -422,8 +422,8 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     ``final8``: the final6 plan on seeds 130000+ with the novel effects ``NOVEL_FINAL8`` (rate hardening
     instead of rate locking), for the held-out confirmation by conditions and the trimmed ratio (frozen
     before it is run).  ``final9``: the final8 plan on seeds 140000+, for rule (H2) of the verdict
-    (frozen before it is run).  ``final10``: the final8 plan on seeds 150000+, reserved for the next
-    method frozen before it is run (not run yet)."""
+    (frozen before it is run).  ``final10``: the final8 plan on seeds 150000+, the shipped method
+    as it is (frozen at d47be7b before it is run: no new method was pending)."""
     if which not in PLANS:
         raise ValueError(f"unknown plan {which!r} (the plans: {', '.join(PLANS)})")
     if which == "novel_supplement":
