@@ -54,6 +54,7 @@ __all__ = [
     "segments_path",
     "breakpoints",
     "DEFAULT_RTOL",
+    "CYCLIC",
 ]
 
 #: default accuracy of every driver: each output row within this fraction of the curve's largest
@@ -69,6 +70,8 @@ _PRIVATE = {101: "network N reached its locking stretch (lambda/lambda_L >= 0.99
                  "drivers stop)"}
 
 MODES = ("compression", "tension")
+#: ``strain_history``'s mode for a signed (tension-positive) history that may change sign
+CYCLIC = "cyclic"
 
 
 class DriverError(BcpError, RuntimeError):
@@ -343,7 +346,8 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
     """Uniaxial stress following a measured true-strain history (e.g. a Hopkinson-bar record).
 
     ``true_strain`` are magnitudes for ``mode`` (as in data files; signed values are accepted too
-    when they carry the mode's sign); the strain is linear in time between samples.  Output rows:
+    when they carry the mode's sign); with ``mode="cyclic"`` they are signed, tension positive, and
+    may change sign (load reversals, cyclic tests).  The strain is linear in time between samples.  Output rows:
     the record's times (and a row at strain 0 first when the record does not start there, at the time
     the record's initial rate would have needed to reach its first strain); with
     ``max_increment`` / ``min_substeps`` each interval is also cut into rows of at most
@@ -359,8 +363,10 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
     max_increment = np.inf if max_increment is None else _check_positive("max_increment", max_increment)
     min_substeps = 1 if min_substeps is None else int(min_substeps)
     t, e = _check_path(time_s, true_strain, "strain history")
-    sign = _mode_sign(mode)
-    if np.all(e >= 0.0):
+    sign = 1.0 if mode == CYCLIC else _mode_sign(mode)
+    if mode == CYCLIC:
+        pass                      # signed as given
+    elif np.all(e >= 0.0):
         e = sign * e
     elif not np.all(sign * e >= 0.0):
         # the first row of the other sign than the largest strain (a zero strain has neither); when

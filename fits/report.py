@@ -17,7 +17,7 @@ def _dense(params, curve):
     from fits.simulate import SimulationError, simulate_curve
     from fits.testset import Curve
 
-    if curve.time_s is not None:
+    if curve.time_s is not None or curve.signed:
         probe = curve
     else:
         x = np.linspace(0.0, float(np.max(curve.true_strain)), 200)
@@ -32,7 +32,8 @@ def _dense(params, curve):
 
 def plot_fit(testset, predictions: dict, path: str | Path, title: str = "", extra: dict | None = None,
              params=None) -> Path:
-    """One panel per curve: data (points) and model (line) of stress magnitude vs strain, and a
+    """One panel per curve: data (points) and model (line) of stress magnitude vs strain (signed,
+    tension positive, for a ``cyclic`` curve: its loops), and a
     residual strip (model - data at the data points, MPa) below; curves the model failed on are
     marked.  With ``params`` the model line is simulated densely along each curve's path.
 

@@ -4,6 +4,9 @@ Each curve is simulated on its own path (rate, temperature, thermal condition, m
 
 * ``compression`` / ``tension``: uniaxial stress; at constant true strain rate up to the curve's
   largest strain, or, when the curve has ``time_s``, along the measured strain history;
+* ``cyclic``: uniaxial stress along the signed (tension-positive) strain history, reversals
+  included: as measured with ``time_s``, else at the nominal rate along the path
+  (``Curve.path_time_s``); the prediction is signed like the data;
 * ``uniaxial_strain``: lateral stretches held at 1;
 * ``shear``: simple shear at the nominal rate (``true_strain`` is the shear strain gamma).
 
@@ -45,8 +48,8 @@ class SimulationError(BcpError, RuntimeError):
 
 @dataclass
 class CurveSimulation:
-    """Model prediction on a curve: ``stress_Pa`` (magnitude) at the curve's points, plus the full
-    driver output ``frame`` for diagnostics."""
+    """Model prediction on a curve: ``stress_Pa`` at the curve's points (a magnitude, signed for a
+    ``cyclic`` curve, as the curve's data), plus the full driver output ``frame`` for diagnostics."""
 
     test_id: str
     stress_Pa: np.ndarray
@@ -62,7 +65,8 @@ def thermal_of(curve) -> bool:
 
 def simulate_curve(material: Material, curve, n_steps: int = N_STEPS,
                    rtol: float | None = drivers.DEFAULT_RTOL) -> CurveSimulation:
-    """Predict the stress magnitude [Pa] of ``material`` at every point of ``curve``.
+    """Predict the stress magnitude [Pa] (signed for a ``cyclic`` curve) of ``material`` at every
+    point of ``curve``.
 
     ``n_steps``: rows of the uniform grid of the frame (constant-rate curves; the curve's points are
     rows too); ``rtol``: the drivers' accuracy (None: fixed increments, one per row, first order).
@@ -72,7 +76,12 @@ def simulate_curve(material: Material, curve, n_steps: int = N_STEPS,
     emax = float(np.max(curve.true_strain))
     at = np.clip(curve.true_strain, 0.0, emax)
     try:
-        if curve.mode in ("compression", "tension"):
+        if curve.mode == drivers.CYCLIC:
+            t = curve.path_time_s()
+            df = drivers.strain_history(material, t, curve.true_strain, drivers.CYCLIC, curve.temperature_K,
+                                        thermal, rtol=rtol)
+            pred = np.interp(t, df["time_s"], df["true_stress_MPa"]) * 1e6
+        elif curve.mode in ("compression", "tension"):
             if curve.time_s is not None:
                 df = drivers.strain_history(material, curve.time_s, curve.true_strain, curve.mode,
                                             curve.temperature_K, thermal, rtol=rtol)

@@ -10,7 +10,10 @@ Conventions used in this module
 * Files store **magnitudes**; the manifest ``mode`` gives the sign.  ``Curve.true_strain`` and
   ``Curve.true_stress_Pa`` are magnitudes too; ``Curve.signed_strain()`` /
   ``Curve.signed_stress()`` return tension-positive values (compression and uniaxial strain are
-  taken as compressive, shear as positive).
+  taken as compressive, shear as positive).  The one exception is mode ``cyclic`` (uniaxial stress
+  along a history that may reverse, e.g. compression then tension): its files and arrays hold
+  **signed, tension-positive** values, the strain history is followed along its path (as measured
+  with ``time_s``; without it at the constant nominal rate along the path, ``Curve.path_time_s``).
 * Row numbers in error messages are **spreadsheet rows**: the header line is row 1, the first
   data line is row 2 (what a user sees when opening the CSV in a spreadsheet).  Blank lines are
   counted (and rejected, because they hold no numbers).
@@ -21,6 +24,8 @@ Engineering to true conversion (uniaxial stress, incompressible material, stretc
     compression:  lam = 1 - e,  eps = -ln(1 - e),  sigma = s (1 - e)     (e, s, eps, sigma >= 0)
     uniaxial_strain (compressive, lateral strains zero, area constant):
                   eps = -ln(1 - e),  sigma = s
+    cyclic (signed, tension positive, e > -1):
+                  lam = 1 + e,  eps = ln(1 + e),   sigma = s (1 + e)
 
 Shear curves cannot be given as engineering columns (no unique conversion); they are rejected.
 """
@@ -49,6 +54,7 @@ __all__ = [
     "TestSet",
     "ThermalDecision",
     "MODES",
+    "SIGNED_MODES",
     "THERMAL_OPTIONS",
     "MAX_TRUE_STRAIN",
     "MANIFEST_NAME",
@@ -76,12 +82,14 @@ MANIFEST_NAME = "tests.csv"
 MANIFEST_REQUIRED = ("test_id", "file", "mode", "strain_rate_1_per_s", "temperature_K", "thermal")
 #: optional manifest columns the loader reads (others are kept as text in ``Curve.meta``)
 MANIFEST_OPTIONAL = ("weight", "source", "replicate_group")
-MODES = ("compression", "tension", "uniaxial_strain", "shear")
-#: sign of the stored magnitudes in the tension-positive convention
-MODE_SIGN = {"compression": -1.0, "tension": 1.0, "uniaxial_strain": -1.0, "shear": 1.0}
+MODES = ("compression", "tension", "uniaxial_strain", "shear", "cyclic")
+#: modes whose files and arrays hold signed (tension-positive) values instead of magnitudes
+SIGNED_MODES = ("cyclic",)
+#: sign of the stored magnitudes in the tension-positive convention (1 for the signed modes)
+MODE_SIGN = {"compression": -1.0, "tension": 1.0, "uniaxial_strain": -1.0, "shear": 1.0, "cyclic": 1.0}
 #: largest admissible true-strain magnitude per mode (compression 5 is a stretch of 0.0067;
 #: shear is the shear strain gamma)
-MAX_TRUE_STRAIN = {"compression": 5.0, "tension": 5.0, "uniaxial_strain": 5.0, "shear": 20.0}
+MAX_TRUE_STRAIN = {"compression": 5.0, "tension": 5.0, "uniaxial_strain": 5.0, "shear": 20.0, "cyclic": 5.0}
 #: replicates of one condition: temperatures within this [K] and nominal rates within this factor
 REPLICATE_TEMPERATURE_TOL_K = 1.0
 REPLICATE_RATE_FACTOR = 10 ** 0.1
@@ -126,9 +134,10 @@ class Curve:
     ----------
     test_id : str
         Unique name in its test set.
-    mode : {'compression', 'tension', 'uniaxial_strain', 'shear'}
+    mode : {'compression', 'tension', 'uniaxial_strain', 'shear', 'cyclic'}
     strain_rate_1_per_s : float
-        Nominal true strain rate magnitude [1/s], > 0.
+        Nominal true strain rate magnitude [1/s], > 0 (for ``cyclic`` without ``time_s``: the
+        rate along the whole path, reversals included).
     temperature_K : float
         Initial temperature [K], > 0.
     thermal : {'isothermal', 'adiabatic', 'auto'}
@@ -138,9 +147,9 @@ class Curve:
     source : str
         Where the data come from.
     true_strain : ndarray
-        True (logarithmic) strain magnitude [-], >= 0.
+        True (logarithmic) strain magnitude [-], >= 0; signed, tension positive, for ``cyclic``.
     true_stress_Pa : ndarray
-        True stress magnitude [Pa].
+        True stress magnitude [Pa]; signed, tension positive, for ``cyclic``.
     time_s : ndarray or None
         Time [s], strictly increasing, when the strain history is to be followed as measured.
     point_weight : ndarray or None
@@ -217,11 +226,26 @@ class Curve:
         """True stress, tension positive [Pa]: ``sign * true_stress_Pa``."""
         return self.sign * self.true_stress_Pa
 
+    @property
+    def signed(self) -> bool:
+        """True when the arrays hold signed values (mode ``cyclic``), not magnitudes."""
+        return self.mode in SIGNED_MODES
+
+    def path_time_s(self) -> np.ndarray:
+        """Time [s] at the points: ``time_s`` if given, else the time at the constant nominal rate
+        along the strain path from an undeformed specimen, (|eps_0| + sum |d eps|) / rate."""
+        if self.time_s is not None:
+            return self.time_s
+        path = abs(self.true_strain[0]) + np.concatenate([[0.0], np.cumsum(np.abs(np.diff(self.true_strain)))])
+        return path / self.strain_rate_1_per_s
+
     def test_duration_s(self) -> float:
-        """Test duration [s]: the time span if ``time_s`` is given, else
-        ``max(true_strain) / strain_rate_1_per_s``."""
+        """Test duration [s]: the time span if ``time_s`` is given, else the strain path at the
+        nominal rate (``max(true_strain) / strain_rate_1_per_s`` for a monotonic curve)."""
         if self.time_s is not None:
             return float(self.time_s[-1] - self.time_s[0])
+        if self.signed:
+            return float(self.path_time_s()[-1])
         return float(np.max(self.true_strain) / self.strain_rate_1_per_s)
 
     def resolved_thermal(self, **kwargs) -> "ThermalDecision":
@@ -297,6 +321,10 @@ def eng_to_true(eng_strain, eng_stress, mode: str):
             raise TestSetError("engineering compressive strain must be < 1")
         eps = -np.log1p(-e)
         return eps, (s * (1.0 - e) if mode == "compression" else s.copy())
+    if mode == "cyclic":   # signed: the tension formula holds on both sides
+        if np.any(e <= -1.0):
+            raise TestSetError("engineering strain must be > -1")
+        return np.log1p(e), s * (1.0 + e)
     raise TestSetError(f"no engineering-to-true conversion for mode {mode!r}")
 
 
@@ -402,7 +430,7 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
                            file=name, row=1, column="true_strain")
     strain = numeric_column(df, strain_col, name)
     stress = numeric_column(df, stress_col, name)
-    neg = np.flatnonzero(strain < 0)
+    neg = np.flatnonzero(strain < 0) if mode not in SIGNED_MODES else np.zeros(0, int)
     if neg.size:
         i = int(neg[0])
         raise TestSetError(f"negative strain {strain[i]:g}; files store magnitudes "
@@ -419,6 +447,13 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
                 i = int(bad[0])
                 raise TestSetError(f"engineering compressive strain {strain[i]:g} >= 1 "
                                    f"is impossible", file=name, row=i + 2, column=strain_col)
+        if mode in SIGNED_MODES:
+            bad = np.flatnonzero(strain <= -1.0)
+            if bad.size:
+                i = int(bad[0])
+                raise TestSetError(f"engineering strain {strain[i]:g} <= -1 is impossible "
+                                   f"(signed, tension positive, for mode '{mode}')", file=name, row=i + 2,
+                                   column=strain_col)
         eps, sig = eng_to_true(strain, stress, mode)
         msg = (f"{name}: converted eng_strain/eng_stress_MPa to true strain/stress for mode "
                f"'{mode}' assuming incompressibility (see fits.testset.eng_to_true)")
@@ -427,7 +462,7 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
     else:
         eps, sig = strain, stress
     limit = MAX_TRUE_STRAIN[mode]
-    over = np.flatnonzero(eps > limit)
+    over = np.flatnonzero(np.abs(eps) > limit)
     if over.size:
         i = int(over[0])
         raise TestSetError(f"true strain magnitude {eps[i]:g} exceeds {limit:g}, the most "
@@ -447,6 +482,12 @@ def load_curve_file(path: str | Path, mode: str, *, display_name: str | None = N
             i = int(bad[0]) + 1
             raise TestSetError(f"time is not strictly increasing ({time_s[i - 1]:g} then "
                                f"{time_s[i]:g})", file=name, row=i + 2, column="time_s")
+    if mode in SIGNED_MODES and time_s is None:
+        hold = np.flatnonzero(np.diff(eps) == 0.0)
+        if hold.size:   # the path at the nominal rate has no time for a hold
+            i = int(hold[0]) + 1
+            raise TestSetError(f"strain {eps[i]:g} repeats the row before: a hold in a '{mode}' curve "
+                               f"needs a time_s column", file=name, row=i + 2, column=strain_col)
     point_weight = None
     if "point_weight" in cols:
         point_weight = numeric_column(df, "point_weight", name)
@@ -621,7 +662,7 @@ def _manifest_row(curve: Curve) -> dict:
 def _check_curve_for_saving(curve: Curve):
     if np.any(~np.isfinite(curve.true_strain)) or np.any(~np.isfinite(curve.true_stress_Pa)):
         raise TestSetError(f"curve {curve.test_id!r} holds NaN/inf values; not saved")
-    if np.any(curve.true_strain < 0):
+    if not curve.signed and np.any(curve.true_strain < 0):
         raise TestSetError(f"curve {curve.test_id!r} has negative strain magnitudes; not saved")
     if not (curve.strain_rate_1_per_s > 0 and curve.temperature_K > 0 and curve.weight >= 0):
         raise TestSetError(f"curve {curve.test_id!r}: rate and temperature must be > 0 and "

@@ -29,6 +29,8 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from bcpmat.errors import UnknownNameError
 from bcpmat.params import BASE_PARAMETERS, MaterialParameters, ParameterSpec
 
@@ -153,7 +155,17 @@ BASE_ENTRIES = (
 
 
 def _modes(ts):
-    return {c.mode for c in ts}
+    """The stress states of a test set: each curve's mode, and for a signed (``cyclic``) curve the
+    sides it loads on ("tension", "compression": a stress beyond a tenth of its peak magnitude)."""
+    out = set()
+    for c in ts:
+        if not c.signed:
+            out.add(c.mode)
+            continue
+        y = np.asarray(c.true_stress_Pa, float)
+        peak = float(np.max(np.abs(y))) if y.size else 0.0
+        out.update(k for k, side in (("tension", y > 0.1 * peak), ("compression", y < -0.1 * peak)) if side.any())
+    return out
 
 
 def _temperatures(ts):

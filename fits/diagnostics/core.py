@@ -64,7 +64,7 @@ def check_data(testset, th: dict) -> list[str]:
         pw = c.point_weight if c.point_weight is not None else np.ones(c.true_strain.size)
         ok = pw > 0
         if c.weight > 0 and ok.any():
-            used.append((c, np.asarray(c.true_strain, float)[ok]))
+            used.append((c, np.abs(np.asarray(c.true_strain, float))[ok]))   # magnitudes (signed for cyclic)
     if len(used) < 2:
         reasons.append(f"{len(used)} curve(s) with positive weight: the diagnosis compares curves with each other "
                        "(misfit is what is consistent across conditions, noise what is not) and needs at least two")

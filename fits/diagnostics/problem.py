@@ -57,7 +57,7 @@ class Problem:
             y.append(c.true_stress_Pa)
             scale.append(np.full(c.true_stress_Pa.size, s))
             st = np.asarray(c.true_strain, float)
-            path.append(np.concatenate([[0.0], np.cumsum(np.abs(np.diff(st)))]) + st[0])
+            path.append(np.concatenate([[0.0], np.cumsum(np.abs(np.diff(st)))]) + abs(st[0]))
         self.curve_index = np.concatenate(idx)
         self.w = np.concatenate(wts)
         self.y = np.concatenate(y)
@@ -89,8 +89,8 @@ class Problem:
             pred[sl] = sim.stress_Pa
             if frames:
                 df = sim.frame
-                if c.time_s is not None:
-                    x, xp = c.time_s, df["time_s"].to_numpy()
+                if c.time_s is not None or c.signed:
+                    x, xp = c.path_time_s(), df["time_s"].to_numpy()
                 else:
                     x, xp = c.true_strain, df["true_strain_mag"].to_numpy()
                 ip = lambda col: np.interp(x, xp, df[col].to_numpy())  # noqa: E731

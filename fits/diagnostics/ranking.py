@@ -112,7 +112,9 @@ def shared_basis(P: Problem, deg: int) -> tuple[np.ndarray, list[str]]:
     cov = {"1": np.ones(P.n)}
     lr = np.array([math.log10(c.strain_rate_1_per_s) for c in curves])[P.curve_index]
     T = np.array([c.temperature_K for c in curves])[P.curve_index]
-    ten = np.array([1.0 if c.mode == "tension" else 0.0 for c in curves])[P.curve_index]
+    # tension indicator: per curve, and per point on a signed (cyclic) curve (its tensile points)
+    ten = np.concatenate([(np.asarray(c.true_stress_Pa, float) > 0).astype(float) if c.signed
+                          else np.full(c.n_points, 1.0 if c.mode == "tension" else 0.0) for c in curves])
     for name, z in (("z_rate", lr), ("z_T", T), ("z_mode", ten)):
         zu = z[used]
         if np.ptp(zu) > 1e-9:
