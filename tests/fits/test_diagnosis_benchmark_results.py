@@ -1234,3 +1234,37 @@ def test_the_operating_curve_of_alpha_as_the_docs_say():
     misses = [r for r in start_dev.shipped_rows().values() if r["kind"] == "novel" and not r["correct"]]
     assert len(misses) == 11 and not any(r["detectable"] for r in misses)
     assert [round(f(r["clean_misfit_over_noise"] for r in misses), 1) for f in (min, max)] == [0.1, 1.8]
+
+
+def test_the_tenth_final_run_so_far_as_the_docs_say():
+    """docs/diagnostics.md "The tenth final run": the first 150 of its 206 trials (plan order; the
+    trial in flight when it was stopped, 150149, not on file) at 3b41707, the shipped method; the
+    table, the miss, the novel names, and the detectable figure pooled with the shipped reading of the
+    eighth and ninth runs."""
+    import start_dev
+
+    generator, run = _runner()
+    rows = run.load_rows(RES / "final10")
+    plan = [p[0] for p in generator.trial_plan("final10")]
+    assert len(rows) == 150 and set(rows) == set(plan[:151]) - {150149}
+    assert {r["commit"][:7] for r in rows.values()} == {"3b41707"}
+    s = run.summarise([rows[x] for x in plan if x in rows])
+    assert _kn(s["null_false_either"]) == (0, 85) and round(s["null_false_either"]["ci95"][1], 3) == 0.042
+    assert _kn(s["detectable_top1"]) == (16, 17) and [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.713, 0.999]
+    assert _kn(s["detectable_wrong_name"]) == (0, 17)
+    assert _kn(s["novel_unexplained"]) == (9, 18) and [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.26, 0.74]
+    assert _kn(s["novel_wrong_name"]) == (2, 18) and _kn(s["oracle_detectable_novel_unexplained"]) == (9, 14)
+    assert _kn(s["novel_detectable_unexplained"]) == (4, 4) and _kn(s["two_top_in_hidden"]) == (4, 5)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.417, abs=5e-4) and s["n_confirmed"] == 25
+    assert round(s["trial_time_s"]["median"]) == 43 and round(s["trial_time_s"]["median_diagnose"]) == 34
+    miss = {x: (r["hidden"][0][0], r["verdict"]) for x, r in rows.items() if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
+    assert miss == {150139: ("maxwell_network", "unexplained")}
+    named = {x: (r["hidden"][0][0], r["top_effect"], r["detectable"]) for x, r in rows.items()
+             if r["kind"] == "novel" and r["verdict"] == "missing_effect"}
+    assert named == {150043: ("rate_hardening", "temperature_dependent_flow", False),
+                     150057: ("back_stress", "yield_evolution", False)}
+    # pooled with the eighth run and the ninth read without (H2) (the shipped method on all three)
+    f8 = run.summarise(list(run.load_rows(RES / "final8").values()))
+    f9 = run.summarise(list(start_dev.shipped_rows().values()))
+    pooled = [sum(_kn(x[k])[i] for x in (f8, f9, s)) for k in ("detectable_top1", "null_false_either") for i in (0, 1)]
+    assert pooled == [60, 71, 3, 325]
