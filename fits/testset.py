@@ -231,13 +231,18 @@ class Curve:
         """True when the arrays hold signed values (mode ``cyclic``), not magnitudes."""
         return self.mode in SIGNED_MODES
 
+    def strain_path(self) -> np.ndarray:
+        """Strain path [-] at the points from an undeformed specimen: |eps_0| + sum |d eps| (the
+        strain itself for a monotonic curve of magnitudes)."""
+        e = self.true_strain
+        return abs(e[0]) + np.concatenate([[0.0], np.cumsum(np.abs(np.diff(e)))])
+
     def path_time_s(self) -> np.ndarray:
         """Time [s] at the points: ``time_s`` if given, else the time at the constant nominal rate
-        along the strain path from an undeformed specimen, (|eps_0| + sum |d eps|) / rate."""
+        along the strain path, ``strain_path() / strain_rate_1_per_s``."""
         if self.time_s is not None:
             return self.time_s
-        path = abs(self.true_strain[0]) + np.concatenate([[0.0], np.cumsum(np.abs(np.diff(self.true_strain)))])
-        return path / self.strain_rate_1_per_s
+        return self.strain_path() / self.strain_rate_1_per_s
 
     def test_duration_s(self) -> float:
         """Test duration [s]: the time span if ``time_s`` is given, else the strain path at the
