@@ -363,18 +363,17 @@ def strain_history(material: Material, time_s, true_strain, mode: str = "compres
     max_increment = np.inf if max_increment is None else _check_positive("max_increment", max_increment)
     min_substeps = 1 if min_substeps is None else int(min_substeps)
     t, e = _check_path(time_s, true_strain, "strain history")
-    sign = 1.0 if mode == CYCLIC else _mode_sign(mode)
-    if mode == CYCLIC:
-        pass                      # signed as given
-    elif np.all(e >= 0.0):
-        e = sign * e
-    elif not np.all(sign * e >= 0.0):
-        # the first row of the other sign than the largest strain (a zero strain has neither); when
-        # every strain has the largest one's sign, that sign is the mode's opposite: its first row
-        bad = np.flatnonzero(np.sign(e) == -np.sign(e[np.argmax(np.abs(e))]))
-        what = "strains change sign" if bad.size else "strains carry the other sign than the mode's"
-        k = int(bad[0]) if bad.size else int(np.flatnonzero(sign * e < 0.0)[0])
-        raise DriverInputError(f"strain history: {what} (row {k}: {float(e[k])!r}); give magnitudes for mode {mode!r}")
+    if mode != CYCLIC:            # a cyclic history is signed as given
+        sign = _mode_sign(mode)
+        if np.all(e >= 0.0):
+            e = sign * e
+        elif not np.all(sign * e >= 0.0):
+            # the first row of the other sign than the largest strain (a zero strain has neither); when
+            # every strain has the largest one's sign, that sign is the mode's opposite: its first row
+            bad = np.flatnonzero(np.sign(e) == -np.sign(e[np.argmax(np.abs(e))]))
+            what = "strains change sign" if bad.size else "strains carry the other sign than the mode's"
+            k = int(bad[0]) if bad.size else int(np.flatnonzero(sign * e < 0.0)[0])
+            raise DriverInputError(f"strain history: {what} (row {k}: {float(e[k])!r}); give magnitudes for mode {mode!r}")
     if e[0] != 0.0:
         # the record starts from an undeformed specimen, loaded to its first strain at the record's
         # initial rate (its first interval's; the mean rate when it starts with a hold): a jump at

@@ -76,7 +76,7 @@ def simulate_curve(material: Material, curve, n_steps: int = N_STEPS,
     emax = float(np.max(curve.true_strain))
     at = np.clip(curve.true_strain, 0.0, emax)
     try:
-        if curve.mode == drivers.CYCLIC:
+        if curve.signed:
             t = curve.path_time_s()
             df = drivers.strain_history(material, t, curve.true_strain, drivers.CYCLIC, curve.temperature_K,
                                         thermal, rtol=rtol)
