@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 
 from paired import RES, answer, decide_from_record, rows
+from run import summarise
 
 from fits.diagnostics import verdict
 
@@ -49,26 +50,28 @@ def reread(rec: dict, th: dict) -> tuple[str, bool]:
     return top, False
 
 
-def right(rec: dict, ans: str) -> bool:
-    """The benchmark's correct answer (run.py): null -> adequate, alternative form or two hidden -> an
-    expected name, novel -> unexplained."""
-    return ans in rec["expected"]
+#: the figures reported: {name here: the key of ``run.summarise``}
+FIGURES = {"null_false_either": "null_false_either", "detectable_top1": "detectable_top1",
+           "detectable_wrong_name": "detectable_wrong_name", "novel_unexplained": "novel_unexplained",
+           "novel_named": "novel_wrong_name", "two_top_in_hidden": "two_top_in_hidden"}
+VERDICTS = ("adequate", "unexplained", "insufficient_data")
+
+
+def as_record(rec: dict, ans: str) -> dict:
+    """The trial record with the re-read answer in place of the recorded one (verdict, top effect,
+    correctness as ``run.run_trial`` sets it: the answer is one of the trial's expected answers)."""
+    named = ans not in VERDICTS
+    return dict(rec, verdict="missing_effect" if named else ans, top_effect=ans if named else None,
+                correct=ans in rec["expected"])
 
 
 def figures(recs: list[dict], got: dict) -> dict:
-    """The goal figures as [k, n, of them with the second round unknown]."""
-    def count(sel, ok):
-        s = [r for r in recs if sel(r)]
-        return [sum(ok(r, got[r["seed"]][0]) for r in s), len(s),
-                sum(ok(r, got[r["seed"]][0]) and not got[r["seed"]][1] for r in s)]
-    return {"null_false_either": count(lambda r: r["kind"] == "null", lambda r, a: a not in ("adequate", "insufficient_data")),
-            "detectable_top1": count(lambda r: r["kind"] == "alt" and r.get("detectable"), right),
-            "detectable_wrong_name": count(lambda r: r["kind"] == "alt" and r.get("detectable"), lambda r, a: not right(r, a)
-                                           and a not in ("unexplained", "adequate", "insufficient_data")),
-            "novel_unexplained": count(lambda r: r["kind"] == "novel", lambda r, a: a == "unexplained"),
-            "novel_named": count(lambda r: r["kind"] == "novel",
-                                 lambda r, a: a not in ("unexplained", "adequate", "insufficient_data")),
-            "two_top_in_hidden": count(lambda r: r["kind"] == "two", right)}
+    """The goal figures by the runner's own ``summarise``, as [k, n, of them with the second round
+    unknown]."""
+    rows = [as_record(r, got[r["seed"]][0]) for r in recs]
+    s = summarise(rows)
+    u = summarise([x for x, r in zip(rows, recs) if not got[r["seed"]][1]])
+    return {name: [s[key]["k"], s[key]["n"], u[key]["k"]] for name, key in FIGURES.items()}
 
 
 def study() -> dict:
