@@ -1119,6 +1119,8 @@ def test_the_single_start_column_study_as_the_docs_say():
     # the loss: a novel back stress named by its refit (score p not significant after Holm), under a
     # noise fit whose start transient fell 1.27 % -> 0.30 % and did not converge
     lost = rows[140173]
+    assert (lost["noise_type"], lost["design"]["n_curves"], lost["design"]["temperatures"]) == ("white", 6, [253.0, 293.0])
+    assert "white 0.27%" in lost["describe"]
     sfp = _ranked(lost, "second_flow_process")
     assert (f"{sfp['p_adjusted']:.2g}", f"{sfp['p_refit']:.2g}", f"{sfp['cv_error_ratio']:.2f}") == ("0.065", "0.00029", "0.62")
     qs = [r["noise_found"]["classes"]["quasi-static"]["start_transient_percent"] for r in (shipped[140173], lost)]
@@ -1216,6 +1218,12 @@ def test_the_operating_curve_of_alpha_as_the_docs_say():
     # at the shipped level the re-reading gives the recorded answers, but for an invalid refit not on
     # file (130088) and the ninth run's (H2) names, which the shipped method reads `unexplained`
     assert s["check"]["final8"]["disagree"] == [130088]
+    assert s["check"]["final8"]["trials"] + s["check"]["final9"]["trials"] == 412
+    # the two detectable misses whose right name is there but short of the level (the docs' figures)
+    shipped = start_dev.shipped_rows()
+    near = {x: (f"{c['p_adjusted']:.2g}", f"{c['p_refit']:.2g}", f"{c['cv_error_ratio']:.2f}") for x, c in
+            ((140153, _ranked(shipped[140153], "second_flow_process")), (140102, _ranked(shipped[140102], "rate_dependent_modulus")))}
+    assert near == {140153: ("0.03", "0.0024", "0.48"), 140102: ("0.081", "0.0095", "0.83")}
     assert s["check"]["final9"]["disagree"] == sorted(start_dev.H2_NAMES)
     pooled = {a: s["by_level"][str(a)]["pooled"] for a in alpha_dev.LEVELS}
     keys = ("null_false_either", "detectable_top1", "detectable_wrong_name", "novel_unexplained", "novel_named")
@@ -1231,7 +1239,7 @@ def test_the_operating_curve_of_alpha_as_the_docs_say():
     assert moved == {130061: ("viscous_network", False), 140102: ("rate_dependent_modulus", False),
                      140153: ("second_flow_process", False)}
     # the novel misses of the ninth run are below detection: clean misfit 0.1-1.8 x the noise
-    misses = [r for r in start_dev.shipped_rows().values() if r["kind"] == "novel" and not r["correct"]]
+    misses = [r for r in shipped.values() if r["kind"] == "novel" and not r["correct"]]
     assert len(misses) == 11 and not any(r["detectable"] for r in misses)
     assert [round(f(r["clean_misfit_over_noise"] for r in misses), 1) for f in (min, max)] == [0.1, 1.8]
 
@@ -1257,6 +1265,7 @@ def test_the_tenth_final_run_so_far_as_the_docs_say():
     assert _kn(s["novel_detectable_unexplained"]) == (4, 4) and _kn(s["two_top_in_hidden"]) == (4, 5)
     assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.417, abs=5e-4) and s["n_confirmed"] == 25
     assert round(s["trial_time_s"]["median"]) == 43 and round(s["trial_time_s"]["median_diagnose"]) == 34
+    assert round(s["trial_time_s"]["total"]) == 12313
     miss = {x: (r["hidden"][0][0], r["verdict"]) for x, r in rows.items() if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
     assert miss == {150139: ("maxwell_network", "unexplained")}
     named = {x: (r["hidden"][0][0], r["top_effect"], r["detectable"]) for x, r in rows.items()
