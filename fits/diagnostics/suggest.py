@@ -2,7 +2,8 @@
 
 A menu of feasible extra tests is built around the test set (tension at the lowest rate, another
 temperature above and below, a Hopkinson rate, a decade above the highest and below the lowest rate,
-a relaxation hold).  Each is simulated with the two competing refitted models; the test whose
+a relaxation hold, a load reversal: compression then tension in one specimen, test-set mode
+``cyclic``).  Each is simulated with the two competing refitted models; the test whose
 predictions differ most (NMAD between the two predictions, eq. 23) is proposed.
 """
 from __future__ import annotations
@@ -32,6 +33,9 @@ def menu(testset) -> list[dict]:
         {"test": f"compression at {10 * hi:.3g} 1/s (a decade above the highest)", "mode": "compression", "rate": 10 * hi, "T": T0, "emax": 0.6},
         {"test": f"compression at {lo / 10:.3g} 1/s (a decade below the lowest)", "mode": "compression", "rate": lo / 10, "T": T0, "emax": 0.8},
         {"test": f"relaxation: compression to 0.3 at 1e-2 1/s, hold 100 s, {T0:.0f} K", "mode": "relax", "rate": 1e-2, "T": T0, "emax": 0.3},
+        {"test": f"load reversal: compression to 0.3, then tension to +0.1, at {lo:.3g} 1/s, {T0:.0f} K "
+                 "(mode cyclic: back stress, Bauschinger effect)", "mode": "cyclic", "rate": lo, "T": T0, "emax": 0.3,
+         "reverse_to": 0.1},
     ]
     return out
 
@@ -42,7 +46,11 @@ def _run(params, t):
         df = drivers.load_unload_relax(mat, [{"to": -t["emax"], "rate": t["rate"]}, {"hold": 100.0}],
                                        temperature=t["T"], thermal="isothermal")
         return df["true_stress_MPa_mag"].to_numpy()
-    x = np.linspace(0.01, t["emax"], 40)
+    if t["mode"] == "cyclic":
+        # signed true strain, tension positive (docs/data.md): down to -emax, back up to reverse_to
+        x = np.concatenate([np.linspace(-0.01, -t["emax"], 30), np.linspace(-t["emax"], t["reverse_to"], 41)[1:]])
+    else:
+        x = np.linspace(0.01, t["emax"], 40)
     c = Curve("probe", t["mode"], t["rate"], t["T"], t.get("thermal", "auto"), x, np.ones_like(x))
     return simulate_curve(mat, c, 200).stress_Pa / 1e6
 
