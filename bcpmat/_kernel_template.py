@@ -920,6 +920,12 @@ LOCK_GUARD = 0.999
 #: below err_rtol; 0.5 would save ~20 % of the steps at ~1.6x the error)
 C_LOC = 0.3
 C_DENSE = 0.3
+#: the local tolerance is never below EQ_FLOOR x the absolute tolerance ``atol`` [Pa] of the free and
+#: controlled components' Newton solves (eq_atol, 1e-3 Pa by default): below it the three solves
+#: differ by their own convergence tolerance, not by the time-stepping error, and a run whose first
+#: row is at a tiny strain (stresses ~1e-3 Pa, e.g. a curve's first point at strain 1e-12) rejected
+#: every step.  It only matters while every stress is below EQ_FLOOR atol / (C_LOC err_rtol), ~300 Pa
+EQ_FLOOR = 100.0
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -1260,7 +1266,7 @@ def _drive_adaptive(t, targets, ctrl, brk, lateral_free, th0, st0, p, adiabatic,
             for q in range(Y_SIG, Y_SIG + 9):
                 err_i = max(err_i, abs(-3.0 * Yn[q] + 4.0 * Yc[q] - Ye[q] - hh * yd[q]))
             err_i *= C_DENSE
-        tol = C_LOC * err_rtol * max(peak, smax, 1.0)
+        tol = max(C_LOC * err_rtol * max(peak, smax, 1.0), EQ_FLOOR * atol)
         if not (math.isfinite(err_d) and math.isfinite(err_i)):
             nrej += 1
             h = 0.25 * hh

@@ -223,3 +223,30 @@ def test_output_strains_are_rows(mat):
     assert np.all(np.min(np.abs(x[:, None] - at[None, :]), axis=0) < 1e-15)
     with pytest.raises(drivers.DriverInputError, match="outside"):
         drivers.uniaxial_stress(mat, 1e2, 0.5, at=[0.6])
+
+
+@pytest.mark.parametrize("kind, rate", [("compression", 1e-3), ("compression", 1e3), ("tension", 1e-1),
+                                        ("uniaxial_strain", 1e3), ("shear", 1e-1), ("history", 2e3)])
+def test_a_first_row_at_a_tiny_strain(mat, kind, rate):
+    """A row at strain 1e-12 (stresses ~1e-3 Pa, the size of the Newton solves' absolute tolerance)
+    used to make the error control reject every step ("could not meet rtol"); with the local
+    tolerance floored at EQ_FLOOR x eq_atol it runs, and every other row is the run without it
+    (measured <= 1.0e-4 of the peak; both are within rtol = 1e-3 of the converged answer)."""
+    x = np.linspace(0.01, 0.5 if kind != "uniaxial_strain" else 0.3, 20)
+
+    def run(at):
+        if kind in ("compression", "tension"):
+            return drivers.uniaxial_stress(mat, rate, 0.5, kind, 1, 293.0, "isothermal", at=at)["true_stress_MPa"]
+        if kind == "uniaxial_strain":
+            return drivers.uniaxial_strain(mat, rate, 0.3, "compression", 1, 293.0, "adiabatic", at=at)["true_stress_MPa"]
+        if kind == "shear":
+            return drivers.simple_shear(mat, rate, 0.5, 1, 293.0, "adiabatic", at=at)["sigma_12_MPa"]
+        return drivers.strain_history(mat, at / rate, at, "compression", 293.0, "adiabatic")["true_stress_MPa"]
+
+    tiny = run(np.concatenate([[1e-12], x])).to_numpy()
+    ref = run(x).to_numpy()
+    n = x.size
+    assert tiny.size == ref.size + 1
+    assert np.max(np.abs(tiny[-n:] - ref[-n:])) / np.max(np.abs(ref)) < 3e-4
+    # the tiny row itself: linear elastic, |sigma| ~ E 1e-12 with E of order GPa
+    assert 1e-10 < abs(tiny[-n - 1]) < 1e-8
