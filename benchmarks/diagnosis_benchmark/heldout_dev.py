@@ -39,13 +39,9 @@ NOT_COMPUTED_BEFORE_H1 = 1e300
 
 
 def first_round(rec: dict, th: dict, h1: bool) -> str:
-    """The first round's verdict from a trial record, by ``fits.diagnostics.verdict.decide`` itself.
-
-    The record holds, per candidate, its Holm-adjusted score p, identifiability, refit p and held-out
-    ratio, and the lack-of-fit p; that is all ``decide`` reads for the verdict (the directions and the
-    refitted RSS only choose *which* confirmed effect is the top one, which this study does not
-    rebuild: they are given as missing).  Every refit is taken as valid (the record does not say; an
-    invalid refit overrules nothing).  Under the rule before (H1), ``decide`` is called with
+    """The first round's verdict from a trial record, by ``fits.diagnostics.verdict.decide`` itself
+    (through ``paired.decide_from_record``, which says what of the record it reads and what it takes
+    as given).  Under the rule before (H1), ``decide`` is called with
     ``refit_evidence_cv_ratio`` = inf and a held-out ratio that was not computed counted as evidence
     then; it is passed as a huge finite ratio (evidence, never a confirmation)."""
     if not h1:

@@ -5,7 +5,7 @@ benchmark trials, without the rest of a diagnosis (no refits, no cross-validatio
 
 Per seed (of the plans final2, final3 or dev): the trial's noisy test set (``generator``), the
 baseline fit as ``diagnose`` makes it (its default free parameters, ``baseline_max_nfev``), the
-GLS baseline (``ranking._gls_baseline``), then ``lack_of_fit_lr`` with the frozen bootstrap settings.
+GLS baseline (``ranking.whitened_baseline``), then ``lack_of_fit_lr`` with the frozen bootstrap settings.
 The fits are cached in DIR (pickles), so a changed test statistic is re-evaluated in seconds.  One
 JSON line per seed: LR, df, the calibrated and the empirical p-value, the bootstrap sample's mean
 and the noise fitted under the baseline alone.  The development results in
@@ -47,7 +47,7 @@ def inputs(seed: int, plans: dict, cache: Path):
     rows = P.rows
     B = ranking.shared_basis(P, int(th["lof_degree"]))[0][rows]
     G = ranking.replicate_basis(P, int(th["replicate_degree"]))[0][rows]
-    base = ranking._gls_baseline(P, base, B, G, th, None, start)
+    base = ranking.whitened_baseline(P, base, B, G, th, None, start)
     out = (ranking._noise_structure(P, base.pred, th), base.r[rows],
            ((P.w / P.scale)[:, None] * base.interior_J())[rows], B, G)
     f.write_bytes(pickle.dumps(out))

@@ -11,7 +11,7 @@ draw from the fitted noise model (``noise.py``, N1).  For b = 1..B:
    alternatives B can describe for misfit, so its correlation length comes out short; drawn from it,
    the replicates had too little long-range error.  On a null of the second final run (seed 70005:
    0.73 % over 0.163 strain; the data's estimate 0.37 % over 0.039, the null's 0.51 % over 0.085) the
-   lack of fit read p = 0.0012 with the GLS baseline (``ranking._gls_baseline``) and 0.0068 drawn
+   lack of fit read p = 0.0012 with the GLS baseline (``ranking.whitened_baseline``) and 0.0068 drawn
    from the null's estimate; on seed 70103, 0.0019 and 0.040.  The null's estimate is what a
    parametric bootstrap of a test draws from; for the candidates' scores it cost power (a
    switched-off temperature dependence on four curves read ``adequate``: docs/diagnostics.md, 7);

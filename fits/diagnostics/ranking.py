@@ -55,7 +55,7 @@ from fits.diagnostics.lof import lack_of_fit_lr
 from fits.diagnostics.noise import NoiseStructure, orthonormal_span
 from fits.diagnostics.problem import DiagnosisError, ModelEval, Problem
 
-__all__ = ["CandidateScore", "Analysis", "analyse", "holm", "tail_pvalue", "shared_basis", "replicate_basis"]
+__all__ = ["CandidateScore", "Analysis", "analyse", "holm", "tail_pvalue", "shared_basis", "replicate_basis", "whitened_baseline"]
 
 
 @dataclass(eq=False)
@@ -431,7 +431,7 @@ def _noise_structure(P: Problem, pred, th: dict) -> NoiseStructure:
                           float(th["scatter_prior_percent"]) / 100.0, float(th["scatter_prior_dof"]))
 
 
-def _gls_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, user=None) -> ModelEval:
+def whitened_baseline(P: Problem, base: ModelEval, B, G, th: dict, progress=None, user=None) -> ModelEval:
     """The baseline at the optimum of the *whitened* objective (generalised least squares under a
     first noise estimate: REML on the calibration fit's residual, mean model [J, B, G]): the better
     (lower whitened RSS) of
@@ -508,7 +508,7 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
             seed: int = 0, user=None, gls_baseline: bool = True, likelihood_ratio: bool = False) -> Analysis:
     """One ranking round (module docstring): noise, lack of fit, scores, bootstrap calibration.
 
-    ``gls_baseline``: move ``base`` to the whitened optimum first (``_gls_baseline``; model runs).
+    ``gls_baseline``: move ``base`` to the whitened optimum first (``whitened_baseline``; model runs).
     False only for a residual that no model run reproduces (the tests of the linear machinery,
     which hand in a drawn residual).  ``likelihood_ratio``: also compute the reported, not deciding,
     likelihood-ratio form of the lack of fit (``lof.py``; 3-20 s; ``diagnose`` passes its own
@@ -521,7 +521,7 @@ def analyse(P: Problem, base: ModelEval, entries: list[CatalogueEntry], th: dict
     Gfull, gnames = replicate_basis(P, int(th["replicate_degree"]))
     B, G = Bfull[rows], Gfull[rows]
     if gls_baseline:
-        base = _gls_baseline(P, base, B, G, th, progress, user)
+        base = whitened_baseline(P, base, B, G, th, progress, user)
     r = base.r[rows]
     J = (a * base.interior_J())[rows]
     sens = _sensitivities(P, base, entries, progress)

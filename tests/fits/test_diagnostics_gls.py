@@ -1,4 +1,4 @@
-"""The tests are at the generalised-least-squares baseline (``ranking._gls_baseline``,
+"""The tests are at the generalised-least-squares baseline (``ranking.whitened_baseline``,
 docs/diagnostics.md section 2), on the null of the second final run that exposed the need: seed
 70068 of the diagnosis benchmark (five curves from the independent reference simulator, specimen
 scatter 1.0 %, nothing hidden).
