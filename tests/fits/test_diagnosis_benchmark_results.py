@@ -1244,30 +1244,30 @@ def test_the_operating_curve_of_alpha_as_the_docs_say():
     assert [round(f(r["clean_misfit_over_noise"] for r in misses), 1) for f in (min, max)] == [0.1, 1.8]
 
 
-def test_the_tenth_final_run_so_far_as_the_docs_say():
-    """docs/diagnostics.md "The tenth final run": the first 150 of its 206 trials (plan order; the
-    trial in flight when it was stopped, 150149, not on file) at 3b41707, the shipped method; the
-    table, the miss, the novel names, and the detectable figure pooled with the shipped reading of the
-    eighth and ninth runs."""
+def test_the_tenth_final_run_as_the_docs_say():
+    """docs/diagnostics.md "The tenth final run": all 206 trials at 3b41707, the shipped method (the
+    first 150 in one session, the other 56 resumed from the same commit); the table, the misses, the
+    novel names, and the figures pooled with the shipped reading of the eighth and ninth runs."""
     import start_dev
 
-    generator, run = _runner()
-    rows = run.load_rows(RES / "final10")
-    plan = [p[0] for p in generator.trial_plan("final10")]
-    assert len(rows) == 150 and set(rows) == set(plan[:151]) - {150149}
-    assert {r["commit"][:7] for r in rows.values()} == {"3b41707"}
-    s = run.summarise([rows[x] for x in plan if x in rows])
-    assert _kn(s["null_false_either"]) == (0, 85) and round(s["null_false_either"]["ci95"][1], 3) == 0.042
-    assert _kn(s["detectable_top1"]) == (16, 17) and [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.713, 0.999]
-    assert _kn(s["detectable_wrong_name"]) == (0, 17)
-    assert _kn(s["novel_unexplained"]) == (9, 18) and [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.26, 0.74]
-    assert _kn(s["novel_wrong_name"]) == (2, 18) and _kn(s["oracle_detectable_novel_unexplained"]) == (9, 14)
-    assert _kn(s["novel_detectable_unexplained"]) == (4, 4) and _kn(s["two_top_in_hidden"]) == (4, 5)
-    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.417, abs=5e-4) and s["n_confirmed"] == 25
-    assert round(s["trial_time_s"]["median"]) == 43 and round(s["trial_time_s"]["median_diagnose"]) == 34
-    assert round(s["trial_time_s"]["total"]) == 12313
-    miss = {x: (r["hidden"][0][0], r["verdict"]) for x, r in rows.items() if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
-    assert miss == {150139: ("maxwell_network", "unexplained")}
+    _, run = _runner()
+    rows, s, _ = _complete_run("final10", "3b41707")
+    assert _kn(s["null_false_either"]) == (0, 120) and round(s["null_false_either"]["ci95"][1], 3) == 0.030
+    assert _kn(s["detectable_top1"]) == (19, 23) and [round(x, 3) for x in s["detectable_top1"]["ci95"]] == [0.612, 0.95]
+    assert _kn(s["detectable_wrong_name"]) == (0, 23)
+    assert _kn(s["novel_unexplained"]) == (11, 24) and [round(x, 3) for x in s["novel_unexplained"]["ci95"]] == [0.256, 0.672]
+    assert _kn(s["novel_wrong_name"]) == (2, 24) and _kn(s["oracle_detectable_novel_unexplained"]) == (11, 19)
+    assert _kn(s["novel_detectable_unexplained"]) == (4, 5) and _kn(s["two_top_in_hidden"]) == (7, 8)
+    assert s["median_cv_error_ratio_confirmed"] == pytest.approx(0.430, abs=5e-4) and s["n_confirmed"] == 32
+    assert round(s["trial_time_s"]["median"]) == 39 and round(s["trial_time_s"]["median_diagnose"]) == 32
+    assert round(s["trial_time_s"]["total"]) == 15109
+    miss = {x: (r["hidden"][0][0], r["verdict"], r.get("partial_effect")) for x, r in rows.items()
+            if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
+    assert miss == {150139: ("maxwell_network", "unexplained", "viscous_network"),
+                    150153: ("eyring_beta", "unexplained", None),
+                    150163: ("maxwell_network", "unexplained", "second_flow_process"),
+                    150189: ("network_exp_temperature", "unexplained", None)}
+    assert round(rows[150163]["clean_misfit_over_noise"], 1) == 24.3
     named = {x: (r["hidden"][0][0], r["top_effect"], r["detectable"]) for x, r in rows.items()
              if r["kind"] == "novel" and r["verdict"] == "missing_effect"}
     assert named == {150043: ("rate_hardening", "temperature_dependent_flow", False),
@@ -1275,5 +1275,20 @@ def test_the_tenth_final_run_so_far_as_the_docs_say():
     # pooled with the eighth run and the ninth read without (H2) (the shipped method on all three)
     f8 = run.summarise(list(run.load_rows(RES / "final8").values()))
     f9 = run.summarise(list(start_dev.shipped_rows().values()))
-    pooled = [sum(_kn(x[k])[i] for x in (f8, f9, s)) for k in ("detectable_top1", "null_false_either") for i in (0, 1)]
-    assert pooled == [60, 71, 3, 325]
+    pooled = {k: [sum(_kn(x[k])[i] for x in (f8, f9, s)) for i in (0, 1)]
+              for k in ("detectable_top1", "null_false_either", "novel_unexplained", "novel_wrong_name",
+                        "detectable_wrong_name")}
+    assert pooled == {"detectable_top1": [63, 77], "null_false_either": [3, 360], "novel_unexplained": [40, 72],
+                      "novel_wrong_name": [4, 72], "detectable_wrong_name": [1, 77]}
+    # Clopper-Pearson 95 % bounds of the pooled figures
+    from scipy.stats import beta
+    assert [round(beta.ppf(0.025, 63, 15), 3), round(beta.ppf(0.975, 64, 14), 3)] == [0.714, 0.897]
+    assert round(beta.ppf(0.975, 4, 357), 3) == 0.024
+    # the pooled detectable misses: six of the 14 are Maxwell networks (Limitations)
+    shipped = {**run.load_rows(RES / "final8"), **start_dev.shipped_rows(), **rows}
+    misses = {x: (r["hidden"][0][0], r["verdict"]) for x, r in shipped.items()
+              if r["kind"] == "alt" and r["detectable"] and not r["correct"]}
+    assert len(misses) == 14
+    assert {x: v for x, (h, v) in misses.items() if h == "maxwell_network"} == {
+        130125: "unexplained", 130139: "missing_effect", 140030: "unexplained", 140139: "adequate",
+        150139: "unexplained", 150163: "unexplained"}
