@@ -33,8 +33,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-__all__ = ["RefMaterial", "inverse_langevin", "eight_chain", "simulate", "EFFECTS", "strain_path",
-           "TABLE2"]
+__all__ = ["RefMaterial", "inverse_langevin", "eight_chain", "simulate", "simulate_path", "EFFECTS",
+           "strain_path", "TABLE2"]
 
 #: the paper's Table 2 (SI) with the conventions' assumptions rho = 1000, cp = 1350, beta = 0.9
 TABLE2 = {"mu_I": 1148e6, "lambda_L_I": 4.59, "kappa_I": 2845e6, "mu_N": 4.2e6, "lambda_L_N": 2.8,
@@ -318,3 +318,47 @@ def simulate(mat: RefMaterial, mode: str, rate: float, strain_out, temperature: 
         stress[k] = abs(st[4])
         theta[k] = y[1]
     return stress, theta, t_out
+
+
+def simulate_path(mat: RefMaterial, time_s, true_strain, temperature: float = 293.0, adiabatic: bool = False,
+                  rtol: float = 1e-8):
+    """Signed axial true stress [Pa] (tension positive) and temperature [K] at the times ``time_s``
+    of a uniaxial-stress test along the signed true strain ``true_strain`` (tension positive),
+    linear in time between the given points, which may reverse (a load reversal, a cyclic test).
+
+    Each linear piece is integrated on its own (Radau, restarted from the previous piece's end
+    state), so no step spans a change of the strain rate.  l1 = exp(eps(t)) with the signed strain;
+    the flow direction is that of dev sigma_I (minus a back stress), so reverse flow needs nothing
+    else.  Of the hidden effects, ``mullins_damage`` softens by the *current* chain stretch, not the
+    largest one reached: it heals on unloading, unlike real Mullins damage (the monotonic
+    benchmark designs never unload).  Returns (stress, theta)."""
+    t = np.asarray(time_s, float)
+    e = np.asarray(true_strain, float)
+    if t.ndim != 1 or t.size < 2 or t.size != e.size or np.any(np.diff(t) <= 0) or e[0] != 0.0:
+        raise ValueError("simulate_path needs increasing times and strains of the same length starting at 0")
+    n_extra = None
+    y = None
+    stress, theta = np.zeros(t.size), np.full(t.size, float(temperature))
+    for k in range(t.size - 1):
+        t0, t1 = t[k], t[k + 1]
+        rate = (e[k + 1] - e[k]) / (t1 - t0)
+        e0 = e[k]
+        eps = (lambda tt, e0=e0, rate=rate, t0=t0: e0 + rate * (tt - t0))
+        eps_dot = (lambda tt, rate=rate: rate)
+        model = _Model(mat, "tension", eps, eps_dot, temperature, adiabatic)
+        if y is None:
+            n_extra = len(model.extra)
+            y = np.array([0.0, temperature] + [0.0] * n_extra)
+        else:
+            model.l2 = l2_last
+        sol = solve_ivp(model.rhs, (t0, t1), y, method="Radau", rtol=rtol,
+                        atol=[1e-12, 1e-8] + [1.0] * n_extra, first_step=1e-6 * (t1 - t0),
+                        max_step=(t1 - t0) / 5)
+        if not sol.success:
+            raise RuntimeError(f"reference simulation failed on piece {k}: {sol.message}")
+        y = sol.y[:, -1]
+        st = model.state(t1, y)
+        l2_last = model.l2
+        stress[k + 1] = st[4]
+        theta[k + 1] = y[1]
+    return stress, theta

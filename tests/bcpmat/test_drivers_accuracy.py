@@ -250,3 +250,23 @@ def test_a_first_row_at_a_tiny_strain(mat, kind, rate):
     assert np.max(np.abs(tiny[-n:] - ref[-n:])) / np.max(np.abs(ref)) < 3e-4
     # the tiny row itself: linear elastic, |sigma| ~ E 1e-12 with E of order GPa
     assert 1e-10 < abs(tiny[-n - 1]) < 1e-8
+
+
+def test_a_load_reversal_costs_first_order_steps(mat):
+    """docs/drivers.md "Load reversals cost more steps": inside the implicit flow solve eps_p grows
+    with the increment, while under reverse flow eq. 8 makes it fall, so the step-doubling estimate
+    sees a first-order error on the reversed branch.  Compression to -0.3 then tension to +0.1 at
+    1e-3 1/s against a monotonic compression over the same path length (0.7) and rows: measured
+    6517 / 542 kernel calls (12x) at the default rtol and 26469 / 1346 (20x) at 1e-4; the ratio
+    grows as the tolerance shrinks, the signature of a first-order error (cost ~ 1/rtol instead of
+    1/sqrt(rtol)).  When the kernel linearises eps_p consistently this test should fail: then
+    update the docs."""
+    e = np.concatenate([np.linspace(0.0, -0.3, 31), np.linspace(-0.3, 0.1, 41)[1:]])
+    t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(e))) / 1e-3])
+    x = np.linspace(0.0, 0.7, 71)
+    ratio = {}
+    for r in (1e-3, 1e-4):
+        rev = drivers.strain_history(mat, t, e, drivers.CYCLIC, 293.0, "isothermal", rtol=r).attrs["kernel_calls"]
+        mono = drivers.strain_history(mat, x / 1e-3, -x, drivers.CYCLIC, 293.0, "isothermal", rtol=r).attrs["kernel_calls"]
+        ratio[r] = rev / mono
+    assert 8 < ratio[1e-3] < 18 and ratio[1e-4] > 1.3 * ratio[1e-3], ratio

@@ -52,6 +52,42 @@ def test_reference_agrees_with_bcpmat(mat, case):
         assert np.max(np.abs(th - th_ref)) < 0.02
 
 
+def _reversal(rate):
+    """Compression to -0.3, then back into tension to +0.1, at ``rate`` along the path (signed)."""
+    e = np.concatenate([np.linspace(0.0, -0.3, 31), np.linspace(-0.3, 0.1, 41)[1:]])
+    return np.concatenate([[0.0], np.cumsum(np.abs(np.diff(e))) / rate]), e
+
+
+@pytest.mark.parametrize("rate, adi, tol_default, tol_fine", [(1e-3, False, 4e-4, 4e-5), (1e3, True, 1e-3, 1e-4)])
+def test_a_load_reversal_agrees_with_the_reference(mat, rate, adi, tol_default, tol_fine):
+    """The test-set mode ``cyclic`` on a load reversal: ``drivers.strain_history(mode="cyclic")``
+    against the reference's own piecewise integration (``refsim.simulate_path``), signed stress at the
+    path's 71 points relative to the peak.  Measured: 1.3e-4 (1e-3 1/s, isothermal) and 3.4e-4 (1e3
+    1/s, adiabatic, 0.003 K) at the default rtol 1e-3; 1.2e-5 and 3.0e-5 at rtol 1e-4, so the two
+    converge to one answer: the reverse flow, the Bauschinger effect of network N and eps_p
+    falling as Fp returns towards I (eq. 8) are the same in both."""
+    t, e = _reversal(rate)
+    s_ref, th_ref = refsim.simulate_path(refsim.RefMaterial({}), t, e, 293.0, adi)
+    assert s_ref[30] < 0.0 < s_ref[-1] and s_ref[-1] > 0.5 * np.max(np.abs(s_ref))  # reversed into tensile flow
+    thermal = "adiabatic" if adi else "isothermal"
+    for kw, tol in (({}, tol_default), ({"rtol": 1e-4}, tol_fine)):
+        df = drivers.strain_history(mat, t, e, drivers.CYCLIC, 293.0, thermal, **kw)
+        assert np.array_equal(df["time_s"].to_numpy(), t)
+        p = df["true_stress_MPa"].to_numpy() * 1e6
+        assert np.max(np.abs(p - s_ref)) / np.max(np.abs(s_ref)) < tol, kw
+        assert np.max(np.abs(df["temperature_K"].to_numpy() - th_ref)) < 10 * tol
+
+
+def test_the_reference_path_integration_is_the_constant_rate_one_on_a_monotone_path():
+    """``simulate_path`` (piecewise, signed) on a constant-rate compression equals ``simulate``."""
+    x = np.linspace(0.0, 0.5, 26)
+    for rate, adi in ((1e-3, False), (3e3, True)):
+        a, tha = refsim.simulate_path(refsim.RefMaterial({}), x / rate, -x, 293.0, adi)
+        b, thb, _ = refsim.simulate(refsim.RefMaterial({}), "compression", rate, x[1:], 293.0, adi)
+        np.testing.assert_allclose(-a[1:], b, rtol=1e-6)
+        np.testing.assert_allclose(tha[1:], thb, rtol=1e-8)
+
+
 def test_inverse_langevin_inverts():
     # small argument: L(x) = x/3 - x^3/45 (direct evaluation of coth x - 1/x cancels there)
     assert refsim.inverse_langevin(1e-6) == pytest.approx(3e-6, rel=1e-12)
