@@ -338,6 +338,7 @@ def simulate_path(mat: RefMaterial, time_s, true_strain, temperature: float = 29
         raise ValueError("simulate_path needs increasing times and strains of the same length starting at 0")
     n_extra = None
     y = None
+    l2_last = 1.0         # the lateral stretch at the end of the last piece (Newton's start)
     stress, theta = np.zeros(t.size), np.full(t.size, float(temperature))
     for k in range(t.size - 1):
         t0, t1 = t[k], t[k + 1]
@@ -346,11 +347,10 @@ def simulate_path(mat: RefMaterial, time_s, true_strain, temperature: float = 29
         eps = (lambda tt, e0=e0, rate=rate, t0=t0: e0 + rate * (tt - t0))
         eps_dot = (lambda tt, rate=rate: rate)
         model = _Model(mat, "tension", eps, eps_dot, temperature, adiabatic)
+        model.l2 = l2_last
         if y is None:
             n_extra = len(model.extra)
             y = np.array([0.0, temperature] + [0.0] * n_extra)
-        else:
-            model.l2 = l2_last
         sol = solve_ivp(model.rhs, (t0, t1), y, method="Radau", rtol=rtol,
                         atol=[1e-12, 1e-8] + [1.0] * n_extra, first_step=1e-6 * (t1 - t0),
                         max_step=(t1 - t0) / 5)
