@@ -92,6 +92,18 @@ class CurveDesign:
     ramp_s: float = 0.0
     mask_strain: float = 0.0
     replicate_group: str = ""
+    #: a load reversal (test-set mode ``cyclic``): compression to ``strain_max``, then back into
+    #: tension to ``+reverse_to``; 0: a monotonic test in ``mode``
+    reverse_to: float = 0.0
+
+    def path(self) -> np.ndarray:
+        """The curve's points: strain magnitudes from 0.005 for a monotonic test; for a reversal the
+        signed strains (tension positive), ``n_points`` split over the two branches by length."""
+        if self.reverse_to <= 0.0:
+            return np.linspace(0.005, self.strain_max, self.n_points)
+        n1 = max(int(round(self.n_points * self.strain_max / (2 * self.strain_max + self.reverse_to))), 5)
+        return np.concatenate([np.linspace(-0.005, -self.strain_max, n1),
+                               np.linspace(-self.strain_max, self.reverse_to, self.n_points - n1 + 1)[1:]])
 
 
 @dataclass
@@ -258,9 +270,12 @@ def _previous_fit(rng, v):
     return out
 
 
-def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) -> Trial:
+def draw_trial(seed: int, kind: str | None = None, effect: str | None = None, reversal: bool = False) -> Trial:
     """One trial (deterministic in ``seed``); ``kind`` in null/alt/novel/two, ``effect`` a refsim effect
-    (for ``two``: the pressure form of the pool, ``pressure_additive`` unless given)."""
+    (for ``two``: the pressure form of the pool, ``pressure_additive`` unless given).  ``reversal``
+    (plan ``reversal_dev``): the same trial plus one load-reversal curve (``_add_reversal``), drawn
+    after everything else, so the other curves, the truth, the noise and the baseline are the ones
+    the trial has without it."""
     rng = np.random.default_rng(seed)
     kind = kind or str(rng.choice(["null", "alt", "novel", "two"]))
     if kind == "null":
@@ -309,8 +324,29 @@ def draw_trial(seed: int, kind: str | None = None, effect: str | None = None) ->
         expected = ["unexplained"]
     else:
         expected = [CATALOGUE_NAME_OF[h] for h in hidden]
+    if reversal:
+        design.append(_add_reversal(rng, design))
     return Trial(seed, kind, hidden_vals, expected, design, nt, noise, truth, dict(hidden_vals), base_v, variant,
                  {"noise_seed": seed + 7919})
+
+
+def _add_reversal(rng, design) -> CurveDesign:
+    """A load reversal as a campaign would add one: at 293 K and the lowest quasi-static rate of the
+    design, compression to 0.3-0.5, then back into tension to +0.05-0.15, 40-60 points, isothermal."""
+    rate = min(d.rate for d in design if d.mode == "compression")
+    return CurveDesign(f"cycl_{rate:.0e}_293K".replace("+", ""), "cyclic", rate, 293.0, "isothermal",
+                       float(rng.uniform(0.3, 0.5)), int(rng.integers(40, 61)),
+                       reverse_to=float(rng.uniform(0.05, 0.15)))
+
+
+def path_length(design: CurveDesign, eps: np.ndarray) -> np.ndarray:
+    """The cumulative strain path at the points ``eps`` (from the path's first point's magnitude):
+    the coordinate along which the correlated error and the ringing of a curve run (the strain
+    magnitude itself for a monotonic curve)."""
+    eps = np.asarray(eps, float)
+    if design.reverse_to <= 0.0:
+        return eps
+    return np.concatenate([[abs(eps[0])], abs(eps[0]) + np.cumsum(np.abs(np.diff(eps)))])
 
 
 def baseline_params(trial: Trial):
@@ -337,7 +373,7 @@ def noise_covariance(trial: Trial, design: CurveDesign, eps: np.ndarray) -> np.n
     covariance A^2/2 exp(-(x_i + x_j)/decay) cos(2 pi (x_i - x_j)/wavelength), x = strain from the
     curve's first point).  What an oracle that knows the noise would whiten with (``run.py``)."""
     nz = trial.noise
-    eps = np.asarray(eps, float)
+    eps = path_length(design, eps)
     n = eps.size
     C = nz["scatter"] ** 2 * np.ones((n, n)) + nz["white"] ** 2 * np.eye(n)
     if nz["ell"] > 0 and nz["corr"] > 0:
@@ -359,20 +395,27 @@ def make_testset(trial: Trial, noisy: bool = True):
     nz = trial.noise
     curves = []
     for d in trial.design:
-        eps = np.linspace(0.005, d.strain_max, d.n_points)
-        stress, _, t = refsim.simulate(mat, d.mode, d.rate, eps, d.temperature, d.thermal == "adiabatic", d.ramp_s)
+        eps = d.path()
+        if d.reverse_to > 0.0:     # signed, tension positive; the nominal rate along the path
+            t = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(np.concatenate([[0.0], eps])))) / d.rate])
+            stress = refsim.simulate_path(mat, t, np.concatenate([[0.0], eps]), d.temperature,
+                                          d.thermal == "adiabatic")[0][1:]
+        else:
+            stress, _, t = refsim.simulate(mat, d.mode, d.rate, eps, d.temperature, d.thermal == "adiabatic", d.ramp_s)
+        s_path = path_length(d, eps)
         # the draws are made whether or not noise is applied, so noisy and clean sets share everything else
         a = rng.normal(0.0, 1.0)
         white = rng.normal(size=eps.size)
-        corr = _ou(rng, eps, nz["ell"]) if nz["ell"] > 0 else np.zeros(eps.size)
+        corr = _ou(rng, s_path, nz["ell"]) if nz["ell"] > 0 else np.zeros(eps.size)
         ring = np.zeros(eps.size)
         if d.rate >= 1e2 and nz["ringing"] > 0:
             phase = rng.uniform(0, 2 * math.pi)
-            x = eps - eps[0]
+            x = s_path - s_path[0]
             ring = nz["ringing"] * np.exp(-x / nz["ring_decay"]) * np.sin(2 * math.pi * x / nz["ring_wavelength"] + phase)
         y = stress * (1 + nz["scatter"] * a) * (1 + nz["white"] * white + nz["corr"] * corr + ring) if noisy else stress
         pw = (eps >= d.mask_strain).astype(float) if d.mask_strain > 0 else None
-        curves.append(Curve(d.test_id, d.mode, d.rate, d.temperature, d.thermal, eps, np.abs(y),
+        curves.append(Curve(d.test_id, d.mode, d.rate, d.temperature, d.thermal, eps,
+                            y if d.reverse_to > 0.0 else np.abs(y),
                             time_s=t if d.ramp_s > 0 else None, point_weight=pw,
                             source=f"diagnosis benchmark trial {trial.seed} ({trial.kind}, noise {trial.noise_type})",
                             replicate_group=d.replicate_group))
@@ -396,7 +439,11 @@ SEEDED_PLANS = {"final": ("final", 60000), "final_run1": ("final", 50000), "fina
                 "final6": ("final6", 110000), "final7": ("final6", 120000), "final8": ("final8", 130000),
                 "final9": ("final8", 140000), "final10": ("final8", 150000), "dev": ("dev", 20000)}
 #: every name trial_plan knows (it refuses any other before drawing)
-PLANS = tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement")
+PLANS = tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement", "reversal_dev")
+#: plan ``reversal_dev``: the first trials of ``final8``'s composition on seeds 160000+, each with one
+#: load-reversal curve added (``draw_trial(..., reversal=True)``): 12 nulls, 8 back stresses, 4 Mullins
+#: damages (the novel effects a reversal should show), a development probe, not a final run
+REVERSAL_DEV = (["null"] * 12 + ["novel:back_stress"] * 8 + ["novel:mullins_damage"] * 4)
 
 
 def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
@@ -428,6 +475,13 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
         raise ValueError(f"unknown plan {which!r} (the plans: {', '.join(PLANS)})")
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
+    if which == "reversal_dev":   # (seed, kind, effect, "reversal"): run.run_trial passes it on
+        order = np.random.default_rng(12345).permutation(len(REVERSAL_DEV))
+        out = []
+        for k, i in enumerate(order):
+            kind, _, eff = REVERSAL_DEV[i].partition(":")
+            out.append((160000 + k, kind, eff or None, "reversal"))
+        return out
     if which in ("quick", "quick8"):
         full = trial_plan("final" if which == "quick" else "final8")
         nulls = [p for p in full if p[1] == "null"][:12]

@@ -56,7 +56,10 @@ def _bcpmat_predict(params, ts):
     out = []
     for c in ts:
         th = c.thermal
-        if c.time_s is not None:
+        if c.signed:              # a load reversal (mode cyclic): signed, along its path
+            df = drivers.strain_history(mat, c.path_time_s(), c.true_strain, drivers.CYCLIC, c.temperature_K, th)
+            p = df["true_stress_MPa"].to_numpy()[-c.true_strain.size:] * 1e6
+        elif c.time_s is not None:
             df = drivers.strain_history(mat, c.time_s, c.true_strain, c.mode, c.temperature_K, th)
             p = np.interp(c.time_s, df["time_s"], df["true_stress_MPa_mag"]) * 1e6
         else:
@@ -172,13 +175,13 @@ def _clean_fit(start, clean, free):
 
 # ------------------------------------------------------------------------------ one trial
 def run_trial(spec):
-    seed, kind, effect = spec
+    seed, kind, effect, *extra = spec       # plan reversal_dev: (seed, kind, effect, "reversal")
     import generator as g
     from fits.diagnostics import diagnose, load_thresholds
     from fits.diagnostics.problem import Problem
 
     t0 = time.perf_counter()
-    tr = g.draw_trial(seed, kind, effect)
+    tr = g.draw_trial(seed, kind, effect, reversal="reversal" in extra)
     noisy = g.make_testset(tr, noisy=True)
     clean = g.make_testset(tr, noisy=False)
     t_gen = time.perf_counter() - t0

@@ -686,6 +686,36 @@ def test_the_runner_takes_every_plan_the_generator_draws():
             assert all(plan[r["seed"]] == r["kind"] for r in rows), name
 
 
+def test_the_reversal_probe_adds_one_reversal_and_changes_nothing_else():
+    """Plan ``reversal_dev`` (seeds 160000+): each trial is its kind's trial plus one load reversal
+    drawn after everything else: the other curves, noise and baseline are bit-identical to the trial
+    without it; the reversal is signed (compression from -0.005 to -strain_max, then tension to
+    +reverse_to) at the design's lowest compression rate, and its correlated noise runs along the
+    path (a point on the way back is not the point on the way down)."""
+    generator, _ = _runner()
+    plan = generator.trial_plan("reversal_dev")
+    assert len(plan) == 24 and all(p[3] == "reversal" for p in plan) and plan[0][0] == 160000
+    assert sorted((p[1], p[2]) for p in plan).count(("null", None)) == 12
+    seed, kind, eff, _ = next(p for p in plan if p[1] == "novel")
+    a, b = generator.draw_trial(seed, kind, eff), generator.draw_trial(seed, kind, eff, reversal=True)
+    assert b.design[:-1] == a.design and b.baseline_values == a.baseline_values and b.noise == a.noise
+    d = b.design[-1]
+    assert d.mode == "cyclic" and d.rate == min(x.rate for x in a.design if x.mode == "compression")
+    ta, tb = generator.make_testset(a), generator.make_testset(b)
+    for c in ta:
+        np.testing.assert_array_equal(c.true_stress_Pa, tb[c.test_id].true_stress_Pa)
+    c = tb[d.test_id]
+    assert c.signed and c.true_strain[0] == -0.005 and c.true_strain[-1] == pytest.approx(d.reverse_to)
+    assert c.true_strain.min() == pytest.approx(-d.strain_max) and c.true_strain.size == d.n_points
+    assert c.true_stress_Pa[0] < 0 < c.true_stress_Pa[-1]
+    s = generator.path_length(d, c.true_strain)
+    assert np.all(np.diff(s) > 0) and s[-1] == pytest.approx(2 * d.strain_max + d.reverse_to)
+    C = generator.noise_covariance(b, d, c.true_strain)
+    k = int(np.argmin(np.abs(c.true_strain[c.true_strain.argmin():] + 0.1))) + int(c.true_strain.argmin())
+    j = int(np.argmin(np.abs(c.true_strain[:c.true_strain.argmin()] + 0.1)))
+    assert C[j, k] < C[j, j]    # the same strain on the two branches: not the same correlated error
+
+
 def test_the_specimen_scatter_prior_check_as_the_docs_say():
     """docs/diagnostics.md "The specimen-scatter prior": 18 trials of the fourth final run diagnosed
     again with a tenth of the scatter prior, and two at the frozen prior as a check of the study."""
