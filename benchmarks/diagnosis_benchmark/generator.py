@@ -439,10 +439,11 @@ SEEDED_PLANS = {"final": ("final", 60000), "final_run1": ("final", 50000), "fina
                 "final6": ("final6", 110000), "final7": ("final6", 120000), "final8": ("final8", 130000),
                 "final9": ("final8", 140000), "final10": ("final8", 150000), "dev": ("dev", 20000)}
 #: every name trial_plan knows (it refuses any other before drawing)
-PLANS = tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement", "reversal_dev")
+PLANS = tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement", "reversal_dev", "reversal_dev_without")
 #: plan ``reversal_dev``: the first trials of ``final8``'s composition on seeds 160000+, each with one
 #: load-reversal curve added (``draw_trial(..., reversal=True)``): 12 nulls, 8 back stresses, 4 Mullins
-#: damages (the novel effects a reversal should show), a development probe, not a final run
+#: damages (the novel effects a reversal should show), a development probe, not a final run;
+#: ``reversal_dev_without``: the same trials without the reversal (the paired comparison)
 REVERSAL_DEV = (["null"] * 12 + ["novel:back_stress"] * 8 + ["novel:mullins_damage"] * 4)
 
 
@@ -475,6 +476,8 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
         raise ValueError(f"unknown plan {which!r} (the plans: {', '.join(PLANS)})")
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
+    if which == "reversal_dev_without":
+        return [p[:3] for p in trial_plan("reversal_dev")]
     if which == "reversal_dev":   # (seed, kind, effect, "reversal"): run.run_trial passes it on
         order = np.random.default_rng(12345).permutation(len(REVERSAL_DEV))
         out = []

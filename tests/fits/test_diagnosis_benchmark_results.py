@@ -696,6 +696,7 @@ def test_the_reversal_probe_adds_one_reversal_and_changes_nothing_else():
     plan = generator.trial_plan("reversal_dev")
     assert len(plan) == 24 and all(p[3] == "reversal" for p in plan) and plan[0][0] == 160000
     assert sorted((p[1], p[2]) for p in plan).count(("null", None)) == 12
+    assert generator.trial_plan("reversal_dev_without") == [p[:3] for p in plan]
     seed, kind, eff, _ = next(p for p in plan if p[1] == "novel")
     a, b = generator.draw_trial(seed, kind, eff), generator.draw_trial(seed, kind, eff, reversal=True)
     assert b.design[:-1] == a.design and b.baseline_values == a.baseline_values and b.noise == a.noise
