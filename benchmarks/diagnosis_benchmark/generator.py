@@ -471,7 +471,9 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     instead of rate locking), for the held-out confirmation by conditions and the trimmed ratio (frozen
     before it is run).  ``final9``: the final8 plan on seeds 140000+, for rule (H2) of the verdict
     (frozen before it is run).  ``final10``: the final8 plan on seeds 150000+, the shipped method
-    as it is (frozen at d47be7b before it is run: no new method was pending)."""
+    as it is (frozen at d47be7b before it is run: no new method was pending).  ``reversal_dev`` /
+    ``reversal_dev_without``: 24 trials with / without one added load reversal (``REVERSAL_DEV``),
+    a development probe (frozen at bc66594 before it was run)."""
     if which not in PLANS:
         raise ValueError(f"unknown plan {which!r} (the plans: {', '.join(PLANS)})")
     if which == "novel_supplement":

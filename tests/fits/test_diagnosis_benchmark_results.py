@@ -717,6 +717,39 @@ def test_the_reversal_probe_adds_one_reversal_and_changes_nothing_else():
     assert C[j, k] < C[j, j]    # the same strain on the two branches: not the same correlated error
 
 
+def test_the_reversal_probe_as_the_docs_say():
+    """docs/diagnostics.md "A load reversal in the design": the 24 trials of ``reversal_dev`` and the
+    same 24 without their reversal (``reversal_dev_without``), both complete at bc66594 (thresholds
+    unchanged), paired by seed."""
+    generator, run = _runner()
+    out = {}
+    for name in ("reversal_dev", "reversal_dev_without"):
+        rows = run.load_rows(RES / name)
+        plan = generator.trial_plan(name)
+        assert sorted(rows) == sorted(p[0] for p in plan) and {r["commit"][:7] for r in rows.values()} == {"bc66594"}
+        out[name] = (rows, run.summarise([rows[p[0]] for p in plan]))
+    (w, sw), (wo, swo) = out["reversal_dev"], out["reversal_dev_without"]
+    assert _kn(sw["null_false_either"]) == (1, 12) and _kn(swo["null_false_either"]) == (1, 12)
+    assert _kn(sw["novel_unexplained"]) == (10, 12) and _kn(swo["novel_unexplained"]) == (6, 12)
+    assert [round(x, 3) for x in sw["novel_unexplained"]["ci95"]] == [0.516, 0.979]
+    assert _kn(sw["novel_wrong_name"]) == (1, 12) and _kn(swo["novel_wrong_name"]) == (1, 12)
+    ok = {x: (w[x]["correct"], wo[x]["correct"]) for x in w}
+    assert sorted(x for x, (a, b) in ok.items() if a and not b) == [160005, 160006, 160009, 160011, 160020]
+    assert sorted(x for x, (a, b) in ok.items() if b and not a) == [160012]
+    assert w[160012]["verdict"] == "unexplained" and wo[160009]["top_effect"] == "yield_evolution"
+    assert (w[160018]["top_effect"], wo[160005]["top_effect"]) == ("second_flow_process", "yield_evolution")
+    # the reversal raises the novel effects' clean misfit over the noise (median over the 12)
+    nov = [x for x in w if w[x]["kind"] == "novel"]
+    ratio = np.median([w[x]["clean_misfit_over_noise"] / wo[x]["clean_misfit_over_noise"] for x in nov])
+    assert round(ratio, 1) == 3.6
+    assert round(sw["trial_time_s"]["total"]) == 2531 and round(swo["trial_time_s"]["total"]) == 1240
+    assert round(sw["trial_time_s"]["median_diagnose"]) == 70 and round(swo["trial_time_s"]["median_diagnose"]) == 33
+    # the one false null with a reversal: a score-significant pressure term that is not confirmed,
+    # while the lack of fit is not significant
+    r = next(c for c in w[160012]["ranking"] if c["effect"] == "pressure_dependent_flow")
+    assert r["p_refit"] < 0.005 and r["cv_error_ratio"] > 0.9 and w[160012]["lof"]["p_value"] > 0.3
+
+
 def test_the_specimen_scatter_prior_check_as_the_docs_say():
     """docs/diagnostics.md "The specimen-scatter prior": 18 trials of the fourth final run diagnosed
     again with a tenth of the scatter prior, and two at the frozen prior as a check of the study."""
