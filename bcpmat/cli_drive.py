@@ -137,6 +137,7 @@ def _plot(df, path, title) -> None:
 
 
 def _drive(args) -> int:
+    import numpy as np
     import pandas as pd
 
     from bcpmat import drivers
@@ -150,11 +151,22 @@ def _drive(args) -> int:
         if not path.is_file():
             raise FileNotFoundError(f"strain history table {path} does not exist")
         tab = pd.read_csv(path)
+        cols = {}
         for col in ("time_s", "true_strain"):
             if col not in tab:
                 raise InputError(f"{path}: missing column {col!r} (have {', '.join(tab.columns)})")
-        df = drivers.strain_history(mat, tab["time_s"].to_numpy(), tab["true_strain"].to_numpy(), args.mode,
-                                    args.temperature, args.thermal, rtol=_rtol(args))
+            cols[col] = pd.to_numeric(tab[col], errors="coerce").to_numpy(dtype=float)
+            bad = np.flatnonzero(~np.isfinite(cols[col]))
+            if bad.size:
+                raw = tab[col].iloc[bad[0]]
+                raise InputError(f"{path}: row {bad[0]} (line {bad[0] + 2}), column {col!r}: "
+                                 f"{'an empty cell' if pd.isna(raw) else repr(str(raw))} is not a finite number")
+        try:
+            df = drivers.strain_history(mat, cols["time_s"], cols["true_strain"],
+                                        args.mode, args.temperature, args.thermal, rtol=_rtol(args))
+        except drivers.DriverInputError as exc:
+            # the drivers count rows of the arrays from 0: in the file that is the data row below the header
+            raise InputError(f"{path}: {exc} (rows counted from 0 below the header line)") from None
     elif args.case == "shear":
         df = drivers.simple_shear(mat, args.rate, args.gamma, args.steps, args.temperature, args.thermal,
                                   rtol=_rtol(args))

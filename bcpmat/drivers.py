@@ -118,7 +118,7 @@ def _merge_rows(x, at, end: float, what: str):
     a = np.asarray(at, dtype=float).ravel()
     bad = np.flatnonzero(~np.isfinite(a) | (a < 0.0) | (a > end * (1.0 + 1e-12)))
     if bad.size:
-        raise DriverInputError(f"{what}: value {a[bad[0]]!r} at position {bad[0]} is outside [0, {end:g}]")
+        raise DriverInputError(f"{what}: value {float(a[bad[0]])!r} at position {bad[0]} is outside [0, {end:g}]")
     x = np.unique(np.concatenate([x, np.minimum(a, end)]))
     # values closer than 1e-12 of the range are one row
     keep = np.concatenate([[True], np.diff(x) > 1e-12 * end])
@@ -199,12 +199,12 @@ def _check_path(t, eps, what: str = "strain history"):
     for name, a in (("time", t), ("strain", eps)):
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
-            raise DriverInputError(f"{what}: {name} at row {bad[0]} is {a[bad[0]]!r} (not finite)")
+            raise DriverInputError(f"{what}: {name} at row {bad[0]} is {float(a[bad[0]])!r} (not finite)")
     dt = np.diff(t)
     bad = np.flatnonzero(dt <= 0.0)
     if bad.size:
         i = bad[0] + 1
-        raise DriverInputError(f"{what}: time must increase strictly; row {i} has t = {t[i]!r} after {t[i - 1]!r}")
+        raise DriverInputError(f"{what}: time must increase strictly; row {i} has t = {float(t[i])!r} after {float(t[i - 1])!r}")
     return t, eps
 
 
@@ -469,7 +469,7 @@ def mixed(material: Material, time_s, prescribed: Mapping[str, object], temperat
     for c in np.flatnonzero(ctrl == 0):
         if c in (0, 4, 8) and np.any(targets[:, c] <= 0):
             k = int(np.flatnonzero(targets[:, c] <= 0)[0])
-            raise DriverInputError(f"mixed driver: F_{c // 3 + 1}{c % 3 + 1} must stay > 0; row {k} has {targets[k, c]!r}")
+            raise DriverInputError(f"mixed driver: F_{c // 3 + 1}{c % 3 + 1} must stay > 0; row {k} has {float(targets[k, c])!r}")
     if max_increment is not None:
         # subdivide so that no F-controlled component moves more than max_increment per increment
         dF = np.abs(np.diff(targets[:, ctrl == 0], axis=0)).max(axis=1) if np.any(ctrl == 0) else np.zeros(n - 1)

@@ -63,8 +63,8 @@ def test_zero_or_negative_rate(mat, rate):
 
 
 def test_bad_paths(mat):
-    with pytest.raises(ValueError, match="time must increase strictly; row 2"):
-        drivers.strain_history(mat, [0.0, 1.0, 1.0], [0.0, 0.01, 0.02])
+    with pytest.raises(ValueError, match=r"time must increase strictly; row 2 has t = 1.0 after 1.0$"):
+        drivers.strain_history(mat, np.array([0.0, 1.0, 1.0]), [0.0, 0.01, 0.02])
     with pytest.raises(ValueError, match="mode must be one of"):
         drivers.uniaxial_stress(mat, 1.0, 0.5, mode="bending")
     # the row named is the first of the other sign (a zero strain at the start has neither)
@@ -86,3 +86,20 @@ def test_parameter_file_errors(tmp_path):
         MaterialParameters.from_json(p)
     with pytest.raises(FileNotFoundError, match="does not exist"):
         MaterialParameters.from_json(tmp_path / "missing.json")
+
+
+@pytest.mark.parametrize("rows, what", [
+    ("0,0\n1,abc\n", "row 1 (line 3), column 'true_strain': 'abc' is not a finite number"),
+    ("0,0\n1,\n", "row 1 (line 3), column 'true_strain': an empty cell is not a finite number"),
+    ("0,0\n1,0.01\n1,0.02\n", "time must increase strictly; row 2 has t = 1.0 after 1.0 (rows counted from 0"),
+])
+def test_bcp_drive_history_names_the_file_and_row(tmp_path, capsys, rows, what):
+    """``bcp drive history`` on a bad table: one line naming the file, the row and the value
+    (before: "could not convert string to float: 'abc'", or the time as ``np.float64(1.0)``)."""
+    from bcp_cli import main
+
+    f = tmp_path / "h.csv"
+    f.write_text("time_s,true_strain\n" + rows)
+    assert main(["drive", "history", str(f), "--out", str(tmp_path / "o.csv")]) != 0
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and str(f) in err and what in err
