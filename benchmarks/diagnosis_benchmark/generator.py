@@ -439,11 +439,16 @@ SEEDED_PLANS = {"final": ("final", 60000), "final_run1": ("final", 50000), "fina
                 "final6": ("final6", 110000), "final7": ("final6", 120000), "final8": ("final8", 130000),
                 "final9": ("final8", 140000), "final10": ("final8", 150000), "dev": ("dev", 20000)}
 #: every name trial_plan knows (it refuses any other before drawing)
-PLANS = tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement", "reversal_dev", "reversal_dev_without")
+#: the reversal probes: name -> first seed (the same composition, ``REVERSAL_DEV``, on other seeds)
+REVERSAL_PLANS = {"reversal_dev": 160000, "reversal_dev2": 160100}
+PLANS = (tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement")
+         + tuple(p for name in REVERSAL_PLANS for p in (name, f"{name}_without")))
 #: plan ``reversal_dev``: the first trials of ``final8``'s composition on seeds 160000+, each with one
 #: load-reversal curve added (``draw_trial(..., reversal=True)``): 12 nulls, 8 back stresses, 4 Mullins
 #: damages (the novel effects a reversal should show), a development probe, not a final run;
-#: ``reversal_dev_without``: the same trials without the reversal (the paired comparison)
+#: ``reversal_dev_without``: the same trials without the reversal (the paired comparison);
+#: ``reversal_dev2`` (seeds 160100+) and ``reversal_dev2_without``: 24 more of each, run after the
+#: first probe with the method and thresholds unchanged, for its null rate
 REVERSAL_DEV = (["null"] * 12 + ["novel:back_stress"] * 8 + ["novel:mullins_damage"] * 4)
 
 
@@ -473,19 +478,20 @@ def trial_plan(which: str = "final") -> list[tuple[int, str, str | None]]:
     (frozen before it is run).  ``final10``: the final8 plan on seeds 150000+, the shipped method
     as it is (frozen at d47be7b before it is run: no new method was pending).  ``reversal_dev`` /
     ``reversal_dev_without``: 24 trials with / without one added load reversal (``REVERSAL_DEV``),
-    a development probe (frozen at bc66594 before it was run)."""
+    a development probe (frozen at bc66594 before it was run); ``reversal_dev2`` /
+    ``reversal_dev2_without``: the same on seeds 160100+."""
     if which not in PLANS:
         raise ValueError(f"unknown plan {which!r} (the plans: {', '.join(PLANS)})")
     if which == "novel_supplement":
         return [(95000 + k, "novel", NOVEL_SUPPLEMENT[0]) for k in range(12)]
-    if which == "reversal_dev_without":
-        return [p[:3] for p in trial_plan("reversal_dev")]
-    if which == "reversal_dev":   # (seed, kind, effect, "reversal"): run.run_trial passes it on
+    if which.endswith("_without") and which[:-len("_without")] in REVERSAL_PLANS:
+        return [p[:3] for p in trial_plan(which[:-len("_without")])]
+    if which in REVERSAL_PLANS:   # (seed, kind, effect, "reversal"): run.run_trial passes it on
         order = np.random.default_rng(12345).permutation(len(REVERSAL_DEV))
         out = []
         for k, i in enumerate(order):
             kind, _, eff = REVERSAL_DEV[i].partition(":")
-            out.append((160000 + k, kind, eff or None, "reversal"))
+            out.append((REVERSAL_PLANS[which] + k, kind, eff or None, "reversal"))
         return out
     if which in ("quick", "quick8"):
         full = trial_plan("final" if which == "quick" else "final8")
