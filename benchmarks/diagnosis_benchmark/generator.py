@@ -18,7 +18,8 @@ design (like a real campaign, 4-8 curves)
     test (1-100 1/s, adiabatic) in some; quasi-static tension to 0.15-0.35 in some (most when the hidden
     effect is pressure dependence); replicate specimens (2-3 curves at one or two conditions,
     ``replicate_group``) in about a third.  Thermal condition explicit: isothermal below 1 1/s,
-    adiabatic from 1 1/s.
+    adiabatic from 1 1/s.  The reversal probes (plans ``reversal_dev*``) add one load reversal
+    (``_add_reversal``, test-set mode ``cyclic``) after every other draw.
 truth
     Table 2 with every base parameter jittered (``_jitter_truth``), in some trials without yield
     evolution (f1 = f2 = 1), without temperature dependence of flow (q = 0) or without heating
@@ -438,13 +439,13 @@ SEEDED_PLANS = {"final": ("final", 60000), "final_run1": ("final", 50000), "fina
                 "final3": ("final3", 80000), "final4": ("final3", 90000), "final5": ("final3", 100000),
                 "final6": ("final6", 110000), "final7": ("final6", 120000), "final8": ("final8", 130000),
                 "final9": ("final8", 140000), "final10": ("final8", 150000), "dev": ("dev", 20000)}
-#: every name trial_plan knows (it refuses any other before drawing)
 #: the reversal probes: name -> first seed (the same composition, ``REVERSAL_DEV``, on other seeds)
 REVERSAL_PLANS = {"reversal_dev": 160000, "reversal_dev2": 160100}
+#: every name trial_plan knows (it refuses any other before drawing)
 PLANS = (tuple(SEEDED_PLANS) + ("quick", "quick8", "novel_supplement")
          + tuple(p for name in REVERSAL_PLANS for p in (name, f"{name}_without")))
-#: plan ``reversal_dev``: the first trials of ``final8``'s composition on seeds 160000+, each with one
-#: load-reversal curve added (``draw_trial(..., reversal=True)``): 12 nulls, 8 back stresses, 4 Mullins
+#: plan ``reversal_dev``: trials drawn as ``final8``'s (its designs, noise, baselines and novel
+#: effects) on seeds 160000+, each with one load-reversal curve added (``draw_trial(..., reversal=True)``): 12 nulls, 8 back stresses, 4 Mullins
 #: damages (the novel effects a reversal should show), a development probe, not a final run;
 #: ``reversal_dev_without``: the same trials without the reversal (the paired comparison);
 #: ``reversal_dev2`` (seeds 160100+) and ``reversal_dev2_without``: 24 more of each, run after the
