@@ -720,7 +720,7 @@ def test_the_reversal_probe_adds_one_reversal_and_changes_nothing_else():
 def test_the_reversal_probe_as_the_docs_say():
     """docs/diagnostics.md "A load reversal in the design": the 24 trials of ``reversal_dev`` and the
     same 24 without their reversal (``reversal_dev_without``), both complete at bc66594 (thresholds
-    unchanged), paired by seed."""
+    unchanged), paired by seed; then ``reversal_dev2`` (and without) on seeds 160100+ at d725e82."""
     generator, run = _runner()
     out = {}
     for name in ("reversal_dev", "reversal_dev_without"):
@@ -748,6 +748,29 @@ def test_the_reversal_probe_as_the_docs_say():
     # while the lack of fit is not significant
     r = next(c for c in w[160012]["ranking"] if c["effect"] == "pressure_dependent_flow")
     assert r["p_refit"] < 0.005 and r["cv_error_ratio"] > 0.9 and w[160012]["lof"]["p_value"] > 0.3
+    # the second probe (seeds 160100+, d725e82, same method and thresholds), and the two pooled
+    out2 = {}
+    for name in ("reversal_dev2", "reversal_dev2_without"):
+        rows = run.load_rows(RES / name)
+        plan = generator.trial_plan(name)
+        assert sorted(rows) == sorted(p[0] for p in plan) and {r["commit"][:7] for r in rows.values()} == {"d725e82"}
+        out2[name] = (rows, run.summarise([rows[p[0]] for p in plan]))
+    (w2, sw2), (wo2, swo2) = out2["reversal_dev2"], out2["reversal_dev2_without"]
+    assert [_kn(sw2[k]) for k in ("null_false_either", "novel_unexplained", "novel_wrong_name")] == [(0, 12), (12, 12), (0, 12)]
+    assert [_kn(swo2[k]) for k in ("null_false_either", "novel_unexplained", "novel_wrong_name")] == [(0, 12), (9, 12), (1, 12)]
+    assert wo2[160100]["top_effect"] == "yield_evolution"
+    assert round(sw2["trial_time_s"]["total"]) == 2148 and round(swo2["trial_time_s"]["total"]) == 1207
+    W, WO = {**w, **w2}, {**wo, **wo2}
+    assert sorted(x for x in W if W[x]["correct"] and not WO[x]["correct"]) == [
+        160005, 160006, 160009, 160011, 160020, 160100, 160111, 160120]
+    assert sorted(x for x in W if WO[x]["correct"] and not W[x]["correct"]) == [160012]
+    pooled = {k: (_kn(sw[k])[0] + _kn(sw2[k])[0], _kn(swo[k])[0] + _kn(swo2[k])[0])
+              for k in ("null_false_either", "novel_unexplained", "novel_wrong_name")}
+    assert pooled == {"null_false_either": (1, 1), "novel_unexplained": (22, 15), "novel_wrong_name": (1, 2)}
+    lo, hi = run.clopper_pearson(22, 24)
+    assert [round(lo, 3), round(hi, 3)] == [0.73, 0.99] and round(run.clopper_pearson(1, 24)[1], 3) == 0.211
+    nov = [x for x in W if W[x]["kind"] == "novel"]
+    assert round(np.median([W[x]["clean_misfit_over_noise"] / WO[x]["clean_misfit_over_noise"] for x in nov]), 1) == 3.3
 
 
 def test_the_specimen_scatter_prior_check_as_the_docs_say():
