@@ -721,14 +721,8 @@ def test_the_reversal_probe_as_the_docs_say():
     """docs/diagnostics.md "A load reversal in the design": the 24 trials of ``reversal_dev`` and the
     same 24 without their reversal (``reversal_dev_without``), both complete at bc66594 (thresholds
     unchanged), paired by seed; then ``reversal_dev2`` (and without) on seeds 160100+ at d725e82."""
-    generator, run = _runner()
-    out = {}
-    for name in ("reversal_dev", "reversal_dev_without"):
-        rows = run.load_rows(RES / name)
-        plan = generator.trial_plan(name)
-        assert sorted(rows) == sorted(p[0] for p in plan) and {r["commit"][:7] for r in rows.values()} == {"bc66594"}
-        out[name] = (rows, run.summarise([rows[p[0]] for p in plan]))
-    (w, sw), (wo, swo) = out["reversal_dev"], out["reversal_dev_without"]
+    _, run = _runner()
+    (w, sw, _), (wo, swo, _) = (_complete_run(name, "bc66594") for name in ("reversal_dev", "reversal_dev_without"))
     assert _kn(sw["null_false_either"]) == (1, 12) and _kn(swo["null_false_either"]) == (1, 12)
     assert _kn(sw["novel_unexplained"]) == (10, 12) and _kn(swo["novel_unexplained"]) == (6, 12)
     assert [round(x, 3) for x in sw["novel_unexplained"]["ci95"]] == [0.516, 0.979]
@@ -749,13 +743,7 @@ def test_the_reversal_probe_as_the_docs_say():
     r = next(c for c in w[160012]["ranking"] if c["effect"] == "pressure_dependent_flow")
     assert r["p_refit"] < 0.005 and r["cv_error_ratio"] > 0.9 and w[160012]["lof"]["p_value"] > 0.3
     # the second probe (seeds 160100+, d725e82, same method and thresholds), and the two pooled
-    out2 = {}
-    for name in ("reversal_dev2", "reversal_dev2_without"):
-        rows = run.load_rows(RES / name)
-        plan = generator.trial_plan(name)
-        assert sorted(rows) == sorted(p[0] for p in plan) and {r["commit"][:7] for r in rows.values()} == {"d725e82"}
-        out2[name] = (rows, run.summarise([rows[p[0]] for p in plan]))
-    (w2, sw2), (wo2, swo2) = out2["reversal_dev2"], out2["reversal_dev2_without"]
+    (w2, sw2, _), (wo2, swo2, _) = (_complete_run(name, "d725e82") for name in ("reversal_dev2", "reversal_dev2_without"))
     assert [_kn(sw2[k]) for k in ("null_false_either", "novel_unexplained", "novel_wrong_name")] == [(0, 12), (12, 12), (0, 12)]
     assert [_kn(swo2[k]) for k in ("null_false_either", "novel_unexplained", "novel_wrong_name")] == [(0, 12), (9, 12), (1, 12)]
     assert wo2[160100]["top_effect"] == "yield_evolution"
